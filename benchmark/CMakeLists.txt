@@ -1,0 +1,2 @@
+add_executable(benchmark_tetrahedral benchmark_tetrahedral.cpp)
+target_link_libraries(benchmark_tetrahedral PRIVATE vmo_tools)

@@ -1,0 +1,242 @@
+// Benchmark: the variational optimizer against CGAL's Mesh_3 optimizers and
+// a Laplacian smoother, each from the same raw Mesh_3 mesh (regenerated for
+// every method: Mesh_3 is deterministic, and copying a C3T3 is not safe in
+// CGAL 5.5). The boundary is fixed for this optimizer and the Laplacian.
+//
+// usage: benchmark_tetrahedral [--smoke] [--data DIR] [--models hand,dragon,elephant]
+//                              [--sizes 10000,100000] [--iterations N] [--out FILE.md]
+#include "mesh_generation.h"
+
+#include <CGAL/Variational_mesh_optimization/optimize_tetrahedral_mesh.h>
+#include <CGAL/Variational_mesh_optimization/tetrahedral_mesh_quality.h>
+#include <CGAL/exude_mesh_3.h>
+#include <CGAL/lloyd_optimize_mesh_3.h>
+#include <CGAL/odt_optimize_mesh_3.h>
+#include <CGAL/perturb_mesh_3.h>
+#include <CGAL/variational_optimize_mesh_3.h>
+
+#ifdef CGAL_LINKED_WITH_TBB
+#include <tbb/global_control.h>
+#endif
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace VMO = CGAL::Variational_mesh_optimization;
+using vmo_tools::C3T3;
+
+namespace {
+
+double now()
+{
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+struct Measure
+{
+  VMO::Tetrahedral_mesh_quality all, movable;
+};
+
+// Quality of the cells in the complex, and of those with a vertex inside a
+// subdomain (the ones a fixed-boundary optimizer can change).
+Measure measure(const C3T3& c3t3)
+{
+  const auto& tr = c3t3.triangulation();
+  std::map<C3T3::Vertex_handle, int> id;
+  std::vector<std::array<double, 3>> points;
+  std::vector<std::array<int, 4>> tets;
+  std::vector<char> movable;
+  for(auto c = c3t3.cells_in_complex_begin(); c != c3t3.cells_in_complex_end(); ++c)
+  {
+    std::array<int, 4> t;
+    bool m = false;
+    for(int k = 0; k < 4; ++k)
+    {
+      auto v = c->vertex(k);
+      auto it = id.find(v);
+      if(it == id.end())
+      {
+        const auto& p = tr.point(v).point();
+        it = id.emplace(v, int(points.size())).first;
+        points.push_back({p.x(), p.y(), p.z()});
+      }
+      t[k] = it->second;
+      m = m || c3t3.in_dimension(v) == 3;
+    }
+    tets.push_back(t);
+    movable.push_back(m);
+  }
+  Measure r;
+  r.all = VMO::tetrahedral_mesh_quality(points, tets);
+  r.movable = VMO::tetrahedral_mesh_quality(points, tets, [&](std::size_t t) { return movable[t] != 0; });
+  return r;
+}
+
+struct Row
+{
+  std::string mesh, method;
+  std::size_t tets = 0;
+  Measure q;
+  double seconds = 0;
+  int iterations = 0;
+};
+
+std::string format_row(const Row& r)
+{
+  char buf[512];
+  const double per = r.iterations > 0 ? r.seconds / r.iterations / (r.tets / 1e6) : 0;
+  std::snprintf(buf, sizeof buf, "| %s | %s | %zu | %.2f / %.2f | %.2f / %.2f | %zu / %zu | %.3f | %s |", r.mesh.c_str(),
+                r.method.c_str(), r.tets, r.q.all.min_dihedral_angle, r.q.all.max_dihedral_angle,
+                r.q.movable.min_dihedral_angle, r.q.movable.max_dihedral_angle,
+                r.q.all.tetrahedra_with_min_angle_below_10, r.q.all.tetrahedra_with_max_angle_above_170, r.seconds,
+                r.iterations > 0 ? (std::to_string(per).substr(0, 6)).c_str() : "-");
+  return buf;
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+  bool smoke = false;
+  std::string data = VMO_DEFAULT_DATA_DIR, out;
+  std::vector<std::string> models = {"hand", "dragon", "elephant"};
+  std::vector<double> sizes = {10000, 100000};
+  int iterations = 10;
+  auto split = [](const std::string& s) {
+    std::vector<std::string> parts;
+    std::stringstream ss(s);
+    std::string p;
+    while(std::getline(ss, p, ',')) parts.push_back(p);
+    return parts;
+  };
+  for(int i = 1; i < argc; ++i)
+  {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if(i + 1 >= argc) { std::fprintf(stderr, "%s needs a value\n", a.c_str()); std::exit(2); }
+      return argv[++i];
+    };
+    if(a == "--smoke") smoke = true;
+    else if(a == "--data") data = value();
+    else if(a == "--models") models = split(value());
+    else if(a == "--sizes") { sizes.clear(); for(auto& s : split(value())) sizes.push_back(std::stod(s)); }
+    else if(a == "--iterations") iterations = std::stoi(value());
+    else if(a == "--out") out = value();
+    else { std::fprintf(stderr, "unknown option %s\n", a.c_str()); return 2; }
+  }
+  if(smoke) { models = {"hand"}; sizes = {3000}; iterations = 2; }
+  const std::map<std::string, std::string> files = {
+    {"hand", "hand.off"}, {"dragon", "ChineseDragon-10kv.off"}, {"elephant", "elephant.off"}, {"fandisk", "fandisk.off"}};
+
+  std::vector<Row> rows;
+  std::vector<std::string> notes;
+  for(const auto& model : models)
+  {
+    vmo_tools::Surface surface;
+    try { surface = vmo_tools::read_closed_surface(data + "/meshes/" + files.at(model)); }
+    catch(const std::exception& e) { std::fprintf(stderr, "%s\n", e.what()); return 1; }
+    for(double target : sizes)
+    {
+      // Find the Mesh_3 size that gives about `target` tetrahedra
+      // (the count grows like size^-3).
+      double size = vmo_tools::bounding_box_diagonal(surface) / 20;
+      std::size_t count = 0;
+      for(int step = 0; step < 4; ++step)
+      {
+        C3T3 probe;
+        vmo_tools::make_raw_mesh_3(surface, size, probe);
+        count = probe.number_of_cells_in_complex();
+        if(std::abs(double(count) - target) < 0.15 * target) break;
+        size *= std::cbrt(double(count) / target);
+      }
+      char label[64];
+      std::snprintf(label, sizeof label, "%s-%.0fK", model.c_str(), target / 1000);
+      std::fprintf(stderr, "%s: Mesh_3 size %.5g gives %zu tetrahedra\n", label, size, count);
+      vmo_tools::Domain domain(surface);
+
+      auto run = [&](const std::string& method, int its, const std::function<void(C3T3&)>& f) {
+        C3T3 c3t3;
+        vmo_tools::make_raw_mesh_3(surface, size, c3t3);
+        const double t0 = now();
+        f(c3t3);
+        Row r;
+        r.seconds = now() - t0;
+        r.mesh = label;
+        r.method = method;
+        r.iterations = its;
+        r.tets = c3t3.number_of_cells_in_complex();
+        r.q = measure(c3t3);
+        rows.push_back(r);
+        std::fprintf(stderr, "%s\n", format_row(r).c_str());
+      };
+      run("raw Mesh_3", 0, [](C3T3&) {});
+      run("VMO conformal", iterations, [&](C3T3& c) {
+        CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0).convergence_tolerance(0.0).number_of_iterations(iterations));
+      });
+      run("VMO isometric", iterations, [&](C3T3& c) {
+        CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(0.5).convergence_tolerance(0.0).number_of_iterations(iterations));
+      });
+      run("Laplacian, same step control", iterations, [&](C3T3& c) {
+        CGAL::variational_optimize_mesh_3(c, VMO::parameters::direction_rule(VMO::Direction_rule::LAPLACIAN)
+                                               .worst_element_guard(false)
+                                               .convergence_tolerance(0.0)
+                                               .number_of_iterations(iterations));
+      });
+      namespace P = CGAL::parameters;
+#if CGAL_VERSION_MAJOR >= 6
+      run("CGAL odt_optimize_mesh_3", iterations, [&](C3T3& c) {
+        CGAL::odt_optimize_mesh_3(c, domain, P::max_iteration_number(iterations).convergence(0).freeze_bound(0));
+      });
+      run("CGAL lloyd_optimize_mesh_3", iterations, [&](C3T3& c) {
+        CGAL::lloyd_optimize_mesh_3(c, domain, P::max_iteration_number(iterations).convergence(0).freeze_bound(0));
+      });
+      if(!smoke)
+      {
+        run("CGAL perturb_mesh_3", 0, [&](C3T3& c) { CGAL::perturb_mesh_3(c, domain); });
+        run("CGAL exude_mesh_3", 0, [&](C3T3& c) { CGAL::exude_mesh_3(c); });
+      }
+#else
+      run("CGAL odt_optimize_mesh_3", iterations, [&](C3T3& c) {
+        CGAL::odt_optimize_mesh_3(c, domain, P::max_iteration_number = iterations, P::convergence = 0, P::freeze_bound = 0);
+      });
+      run("CGAL lloyd_optimize_mesh_3", iterations, [&](C3T3& c) {
+        CGAL::lloyd_optimize_mesh_3(c, domain, P::max_iteration_number = iterations, P::convergence = 0, P::freeze_bound = 0);
+      });
+      if(!smoke)
+      {
+        run("CGAL perturb_mesh_3", 0, [&](C3T3& c) { CGAL::perturb_mesh_3(c, domain); });
+        run("CGAL exude_mesh_3", 0, [&](C3T3& c) { CGAL::exude_mesh_3(c); });
+      }
+#endif
+    }
+  }
+
+  std::ostringstream table;
+  table << "| mesh | method | tets | min / max dihedral (all) | min / max dihedral (tets with a free vertex) "
+           "| tets < 10° / > 170° | seconds | s / iteration / M tets |\n|---|---|---|---|---|---|---|---|\n";
+  for(const auto& r : rows) table << format_row(r) << "\n";
+  std::printf("%s", table.str().c_str());
+  if(!out.empty())
+  {
+    std::ofstream f(out + ".tmp");
+    f << table.str();
+    f.close();
+    std::rename((out + ".tmp").c_str(), out.c_str());
+  }
+  // In smoke mode, fail if the optimizer did not improve the movable tetrahedra.
+  if(smoke)
+  {
+    const bool ok = rows.size() > 1 && rows[1].q.movable.min_dihedral_angle > rows[0].q.movable.min_dihedral_angle &&
+                    rows[1].q.all.inverted_or_flat == 0;
+    std::printf("%d passed, %d failed\n", ok ? 1 : 0, ok ? 0 : 1);
+    return ok ? 0 : 1;
+  }
+  return 0;
+}

@@ -1,0 +1,399 @@
+// The one optimization kernel shared by every front end (Algorithm 1 of
+// Jiao, Wang & Zha): per-vertex Newton step on the sum of element energies,
+// asynchronous step-size control that keeps every element valid, a
+// worst-element guard, and a concurrent (Jacobi) update.
+//
+// The kernel sees a compact indexed mesh only: coordinates, element -> vertex
+// arrays, and one motion class per vertex. `Element` supplies the energy and
+// the geometric predicates of one element kind (tetrahedron, triangle), so
+// the control flow below does not depend on the element kind.
+#ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_OPTIMIZER_KERNEL_H
+#define CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_OPTIMIZER_KERNEL_H
+
+#include <CGAL/Variational_mesh_optimization/internal/parallel.h>
+#include <CGAL/Variational_mesh_optimization/internal/vec3.h>
+#include <CGAL/Mesh_optimization_return_code.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace CGAL {
+namespace Variational_mesh_optimization {
+
+/// What the optimizer reports after each iteration (iteration 0 is the input).
+struct Iteration_report
+{
+  int iteration = 0;
+  double energy = 0;               ///< sum of element energies
+  /// Degrees, over the elements that have a movable vertex: dihedral angles
+  /// of tetrahedra, or angles of triangles.
+  double min_angle = 0;
+  double max_angle = 0;
+  std::size_t moved_vertices = 0;  ///< vertices that moved in this iteration
+  double seconds = 0;              ///< since the start of the run
+};
+
+/// How a direction is chosen for each vertex.
+enum class Direction_rule
+{
+  NEWTON,    ///< the paper's per-vertex Newton step on the energy
+  LAPLACIAN  ///< move towards the mean of the incident element centroids (baseline)
+};
+
+/// What a run returns: why it stopped, and one report per iteration
+/// (iteration 0, the input, first).
+struct Optimization_result
+{
+  Mesh_optimization_return_code code = MESH_OPTIMIZATION_UNKNOWN_ERROR;
+  std::vector<Iteration_report> history;
+};
+
+namespace internal {
+
+struct Kernel_options
+{
+  double mu = 1.0;                 // 1: conformal, 0.5: isometric (the paper's choice)
+  int max_iterations = 10;
+  double time_limit = 0;           // seconds; 0 means none
+  double convergence = 1e-4;       // relative decrease of energy below which the run stops
+  bool worst_element_guard = true; // never lower the worst angle among movable elements
+  double keep_fraction = 0.1;      // an element keeps at least this fraction of its size in a step
+  Direction_rule direction = Direction_rule::NEWTON;
+  std::function<bool(const Iteration_report&)> callback; // return false to stop
+};
+
+
+template <class Element>
+class Optimizer_kernel
+{
+public:
+  static constexpr int K = Element::number_of_vertices;
+  using Element_vertices = std::array<std::uint32_t, K>;
+
+  // `elements`: the first `number_of_energy_elements` carry energy; the
+  // others only have to stay valid (for example, cells of a triangulation
+  // that are outside the meshed domain). `motion_dimension[v]` is 0 for a
+  // vertex that must stay, 3 for a free vertex.
+  Optimizer_kernel(std::vector<Vec3>& points, const std::vector<Element_vertices>& elements,
+                   std::size_t number_of_energy_elements, const std::vector<std::uint8_t>& motion_dimension)
+    : x_(points), elements_(elements), n_energy_(number_of_energy_elements), motion_(motion_dimension)
+  {
+    if(motion_.size() != x_.size()) throw std::invalid_argument("motion classes and points differ in number");
+    if(n_energy_ > elements_.size()) throw std::invalid_argument("more energy elements than elements");
+    build_incidence();
+  }
+
+  Optimization_result run(const Kernel_options& options)
+  {
+    const auto start = std::chrono::steady_clock::now();
+    auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+    opt_ = options;
+    Optimization_result result;
+    const std::size_t n = x_.size();
+    direction_.assign(n, Vec3{0, 0, 0});
+    if(opt_.mu < 1) vertex_size_.assign(n, 0.0);
+    element_scale_.assign(elements_.size(), 1.0f);
+    mark_movable_elements();
+
+    compute_vertex_sizes();
+    Iteration_report report = measure(0);
+    report.seconds = seconds();
+    result.history.push_back(report);
+    if(opt_.callback && !opt_.callback(report)) { result.code = BOUND_REACHED; return result; }
+
+    const bool any_free = std::any_of(motion_.begin(), motion_.end(), [](std::uint8_t m) { return m > 0; });
+    if(!any_free) { result.code = ALL_VERTICES_FROZEN; return result; }
+
+    result.code = MAX_ITERATION_NUMBER_REACHED;
+    for(int it = 1; it <= opt_.max_iterations; ++it)
+    {
+      if(opt_.time_limit > 0 && seconds() >= opt_.time_limit) { result.code = TIME_LIMIT_REACHED; break; }
+      const Iteration_report previous = result.history.back();
+      compute_directions();
+      control_steps();
+      const std::size_t moved = apply_moves();
+      compute_vertex_sizes();
+      report = measure(it);
+      report.moved_vertices = moved;
+      report.seconds = seconds();
+      result.history.push_back(report);
+      if(opt_.callback && !opt_.callback(report)) { result.code = BOUND_REACHED; break; }
+      if(moved == 0) { result.code = CANT_IMPROVE_ANYMORE; break; }
+      const double decrease = (previous.energy - report.energy) / std::abs(previous.energy);
+      const bool worst_unchanged =
+        std::abs(report.min_angle - previous.min_angle) < 1e-3 &&
+        std::abs(report.max_angle - previous.max_angle) < 1e-3;
+      if(opt_.convergence > 0 && decrease < opt_.convergence && worst_unchanged)
+      { result.code = CONVERGENCE_REACHED; break; }
+    }
+    // The run owns its scratch space only while it runs.
+    std::vector<Vec3>().swap(direction_);
+    std::vector<double>().swap(vertex_size_);
+    std::vector<float>().swap(element_scale_);
+    return result;
+  }
+
+  // Bytes of working memory held during a run, beyond the mesh arrays.
+  std::size_t working_memory_bytes(const Kernel_options& o) const
+  {
+    return x_.size() * (sizeof(Vec3) + (o.mu < 1 ? sizeof(double) : 0)) + elements_.size() * (sizeof(float) + 1) +
+           incidence_offsets_.size() * sizeof(std::uint32_t) + incidence_.size() * sizeof(std::uint32_t);
+  }
+
+private:
+  void build_incidence()
+  {
+    const std::size_t n = x_.size();
+    incidence_offsets_.assign(n + 1, 0);
+    for(const auto& e : elements_)
+      for(std::uint32_t v : e)
+      {
+        if(v >= n) throw std::out_of_range("element refers to vertex " + std::to_string(v) + " of " + std::to_string(n));
+        ++incidence_offsets_[v + 1];
+      }
+    for(std::size_t v = 0; v < n; ++v) incidence_offsets_[v + 1] += incidence_offsets_[v];
+    incidence_.resize(incidence_offsets_[n]);
+    std::vector<std::uint32_t> fill(incidence_offsets_.begin(), incidence_offsets_.end() - 1);
+    // An entry is element * K + local index; energy elements come first in
+    // each vertex's list because elements are visited in order.
+    for(std::size_t e = 0; e < elements_.size(); ++e)
+      for(int k = 0; k < K; ++k) incidence_[fill[elements_[e][k]]++] = std::uint32_t(e * K + k);
+  }
+
+  void mark_movable_elements()
+  {
+    movable_element_.assign(elements_.size(), 0);
+    parallel_for_each_index(elements_.size(), [&](std::size_t e) {
+      for(std::uint32_t v : elements_[e])
+        if(motion_[v] > 0) movable_element_[e] = 1;
+    });
+  }
+
+  void gather(std::size_t e, Vec3* p) const
+  {
+    for(int k = 0; k < K; ++k) p[k] = x_[elements_[e][k]];
+  }
+  void gather_moved(std::size_t e, Vec3* p) const
+  {
+    for(int k = 0; k < K; ++k) p[k] = x_[elements_[e][k]] + direction_[elements_[e][k]];
+  }
+  bool has_moving_vertex(std::size_t e) const
+  {
+    for(std::uint32_t v : elements_[e])
+    {
+      const Vec3& d = direction_[v];
+      if(d[0] != 0 || d[1] != 0 || d[2] != 0) return true;
+    }
+    return false;
+  }
+
+  // The isometric energy's ideal size of an element: the mean size of the
+  // elements around its vertices, frozen for one iteration (paper, section 5.1).
+  void compute_vertex_sizes()
+  {
+    if(opt_.mu >= 1) return;
+    parallel_for_each_index(x_.size(), [&](std::size_t v) {
+      double sum = 0;
+      int count = 0;
+      for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
+      {
+        const std::size_t e = incidence_[i] / K;
+        if(e >= n_energy_) continue;
+        Vec3 p[K];
+        gather(e, p);
+        sum += Element::signed_measure(p);
+        ++count;
+      }
+      vertex_size_[v] = count ? sum / count : 0.0;
+    });
+  }
+  double ideal_size(std::size_t e) const
+  {
+    if(opt_.mu >= 1) return 1.0;
+    double s = 0;
+    for(std::uint32_t v : elements_[e]) s += vertex_size_[v];
+    return s / K;
+  }
+
+  static bool solve_spd(const Sym3& h, const Vec3& b, Vec3& out)
+  {
+    // Cholesky of [[h0 h3 h4] [h3 h1 h5] [h4 h5 h2]].
+    const double a00 = h[0];
+    if(!(a00 > 0)) return false;
+    const double l00 = std::sqrt(a00), l10 = h[3] / l00, l20 = h[4] / l00;
+    const double a11 = h[1] - l10 * l10;
+    if(!(a11 > 0)) return false;
+    const double l11 = std::sqrt(a11), l21 = (h[5] - l20 * l10) / l11;
+    const double a22 = h[2] - l20 * l20 - l21 * l21;
+    if(!(a22 > 0)) return false;
+    const double l22 = std::sqrt(a22);
+    const double y0 = b[0] / l00, y1 = (b[1] - l10 * y0) / l11, y2 = (b[2] - l20 * y0 - l21 * y1) / l22;
+    out[2] = y2 / l22;
+    out[1] = (y1 - l21 * out[2]) / l11;
+    out[0] = (y0 - l10 * out[1] - l20 * out[2]) / l00;
+    return std::isfinite(out[0]) && std::isfinite(out[1]) && std::isfinite(out[2]);
+  }
+
+  void compute_directions()
+  {
+    parallel_for_each_index(x_.size(), [&](std::size_t v) {
+      Vec3& d = direction_[v];
+      d = Vec3{0, 0, 0};
+      if(motion_[v] == 0) return;
+      const std::uint32_t b = incidence_offsets_[v], end = incidence_offsets_[v + 1];
+      if(opt_.direction == Direction_rule::LAPLACIAN)
+      {
+        Vec3 c{0, 0, 0};
+        int count = 0;
+        for(std::uint32_t i = b; i < end; ++i)
+        {
+          const std::size_t e = incidence_[i] / K;
+          if(e >= n_energy_) continue;
+          for(std::uint32_t w : elements_[e]) c += (1.0 / K) * x_[w];
+          ++count;
+        }
+        if(count) d = (1.0 / count) * c - x_[v];
+        return;
+      }
+      Vec3 g{0, 0, 0};
+      Sym3 H{0, 0, 0, 0, 0, 0};
+      for(std::uint32_t i = b; i < end; ++i)
+      {
+        const std::size_t e = incidence_[i] / K;
+        if(e >= n_energy_) continue;
+        Vec3 p[K];
+        gather(e, p);
+        Element::add_vertex_derivatives(p, int(incidence_[i] % K), opt_.mu, ideal_size(e), g, H);
+      }
+      Vec3 step;
+      if(solve_spd(H, g, step)) d = -1.0 * step;
+    });
+  }
+
+  // Asynchronous step-size control and worst-element guard. Each round every
+  // element with a moving vertex proposes a scale (1 if it accepts the move);
+  // each vertex takes the smallest scale of its elements. After a bounded
+  // number of rounds, vertices of elements that still refuse stop moving, so
+  // the loop always ends with a valid mesh.
+  void control_steps()
+  {
+    // The guard compares cosines with those measured on the current mesh.
+    const double cos_bound_min_angle = worst_.cos_min_angle;
+    const double cos_bound_max_angle = worst_.cos_max_angle;
+    const int scaling_rounds = 12;
+    for(int round = 0;; ++round)
+    {
+      parallel_for_each_index(elements_.size(), [&](std::size_t e) {
+        float& s = element_scale_[e];
+        s = 1.0f;
+        if(!has_moving_vertex(e)) return;
+        Vec3 p[K], d[K];
+        gather(e, p);
+        for(int k = 0; k < K; ++k) d[k] = direction_[elements_[e][k]];
+        const double t = Element::max_step(p, d, opt_.keep_fraction);
+        if(t < 1) { s = float(0.9 * t); return; }
+        Vec3 q[K];
+        for(int k = 0; k < K; ++k) q[k] = p[k] + d[k];
+        const double measure = Element::signed_measure(q);
+        if(!(measure > 0) || (Element::needs_exact_check(q, measure) && !Element::is_positive_exact(q)))
+        { s = 0.5f; return; }
+        if(opt_.worst_element_guard && e < n_energy_)
+        {
+          double c_min_angle, c_max_angle;
+          Element::angle_cosine_extremes(q, c_min_angle, c_max_angle);
+          if(c_min_angle > cos_bound_min_angle || c_max_angle < cos_bound_max_angle) s = 0.5f;
+        }
+      });
+      const bool last = round >= scaling_rounds;
+      const std::size_t changed = parallel_reduce_index(
+        x_.size(), std::size_t(0),
+        [&](std::size_t v) -> std::size_t {
+          Vec3& d = direction_[v];
+          if(d[0] == 0 && d[1] == 0 && d[2] == 0) return 0;
+          float s = 1.0f;
+          for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
+            s = (std::min)(s, element_scale_[incidence_[i] / K]);
+          if(s >= 1.0f) return 0;
+          d = last ? Vec3{0, 0, 0} : double(s) * d;
+          return 1;
+        },
+        [](std::size_t a, std::size_t b) { return a + b; });
+      if(changed == 0) break;
+    }
+  }
+
+  std::size_t apply_moves()
+  {
+    return parallel_reduce_index(
+      x_.size(), std::size_t(0),
+      [&](std::size_t v) -> std::size_t {
+        const Vec3& d = direction_[v];
+        if(d[0] == 0 && d[1] == 0 && d[2] == 0) return 0;
+        x_[v] += d;
+        return 1;
+      },
+      [](std::size_t a, std::size_t b) { return a + b; });
+  }
+
+  struct Stats
+  {
+    double energy = 0;
+    double cos_min_angle = -2; // the largest cosine: worst small angle
+    double cos_max_angle = 2;  // the smallest cosine: worst large angle
+  };
+
+  Iteration_report measure(int iteration)
+  {
+    const Stats s = parallel_reduce_index(
+      n_energy_, Stats(),
+      [&](std::size_t e) {
+        Stats r;
+        Vec3 p[K];
+        gather(e, p);
+        r.energy = Element::energy(p, opt_.mu, ideal_size(e));
+        if(movable_element_[e]) Element::angle_cosine_extremes(p, r.cos_min_angle, r.cos_max_angle);
+        return r;
+      },
+      [](const Stats& a, const Stats& b) {
+        Stats r;
+        r.energy = a.energy + b.energy;
+        r.cos_min_angle = (std::max)(a.cos_min_angle, b.cos_min_angle);
+        r.cos_max_angle = (std::min)(a.cos_max_angle, b.cos_max_angle);
+        return r;
+      });
+    worst_ = s;
+    Iteration_report report;
+    report.iteration = iteration;
+    report.energy = s.energy;
+    const double rad = 180.0 / 3.14159265358979323846;
+    report.min_angle = s.cos_min_angle < -1.5 ? 0 : std::acos((std::min)(1.0, s.cos_min_angle)) * rad;
+    report.max_angle = s.cos_max_angle > 1.5 ? 180 : std::acos((std::max)(-1.0, s.cos_max_angle)) * rad;
+    return report;
+  }
+
+  std::vector<Vec3>& x_;
+  const std::vector<Element_vertices>& elements_;
+  std::size_t n_energy_;
+  const std::vector<std::uint8_t>& motion_;
+  std::vector<std::uint32_t> incidence_offsets_, incidence_;
+  std::vector<std::uint8_t> movable_element_;
+  Kernel_options opt_;
+  Stats worst_;
+  std::vector<Vec3> direction_;
+  std::vector<double> vertex_size_;
+  std::vector<float> element_scale_;
+};
+
+} // namespace internal
+} // namespace Variational_mesh_optimization
+} // namespace CGAL
+
+#endif

@@ -1,0 +1,189 @@
+// Energies of a tetrahedron (section 4 of Jiao, Wang & Zha) with closed-form
+// gradients and Hessians with respect to one vertex, and the geometric
+// predicates the kernel needs (step bound, dihedral extremes, exact validity).
+//
+// Conventions (see doc/design.md): vertices x0..x3 positively oriented in
+// CGAL's sense, V = det[x1-x0, x2-x0, x3-x0] (six times the volume).
+#ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_TETRAHEDRON_ELEMENT_H
+#define CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_TETRAHEDRON_ELEMENT_H
+
+#include <CGAL/Variational_mesh_optimization/internal/vec3.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace CGAL {
+namespace Variational_mesh_optimization {
+namespace internal {
+
+struct Tetrahedron_element
+{
+  static constexpr int number_of_vertices = 4;
+  // Ẽθ of the regular tetrahedron: 6 * 2^(1/3).
+  static double ideal_shape_energy() { return 6.0 * std::cbrt(2.0); }
+
+  // Even permutations bringing local vertex k to position 0 (an odd one would
+  // flip the sign of V).
+  static const int* relabel(int k)
+  {
+    static const int table[4][4] = {{0, 1, 2, 3}, {1, 0, 3, 2}, {2, 3, 0, 1}, {3, 2, 1, 0}};
+    return table[k];
+  }
+
+  static double det(const Vec3& a, const Vec3& b, const Vec3& c) { return dot(a, cross(b, c)); }
+
+  static double signed_measure(const Vec3* x) { return det(x[1] - x[0], x[2] - x[0], x[3] - x[0]); }
+
+  static double sum_of_squared_edges(const Vec3* x)
+  {
+    return squared_length(x[1] - x[0]) + squared_length(x[2] - x[0]) + squared_length(x[3] - x[0]) +
+           squared_length(x[2] - x[1]) + squared_length(x[3] - x[1]) + squared_length(x[3] - x[2]);
+  }
+
+  // E = mu * S / V^(2/3) + (1 - mu) * (V/nu + nu/V); +infinity when V <= 0.
+  static double energy(const Vec3* x, double mu, double nu)
+  {
+    const double V = signed_measure(x);
+    if(!(V > 0)) return std::numeric_limits<double>::infinity();
+    double e = 0;
+    if(mu > 0) { const double c = std::cbrt(V); e += mu * sum_of_squared_edges(x) / (c * c); }
+    if(mu < 1) e += (1 - mu) * (V / nu + nu / V);
+    return e;
+  }
+
+  // Adds the gradient and the exact Hessian of energy() with respect to local
+  // vertex k to g and H. Requires V > 0.
+  static void add_vertex_derivatives(const Vec3* x, int k, double mu, double nu, Vec3& g, Sym3& H)
+  {
+    const int* p = relabel(k);
+    const Vec3& x0 = x[p[0]];
+    const Vec3 l1 = x[p[1]] - x0, l2 = x[p[2]] - x0, l3 = x[p[3]] - x0;
+    const Vec3 n0 = cross(l3 - l1, l2 - l1); // = grad_{x0} V
+    const double V = det(l1, l2, l3);
+    if(mu > 0)
+    {
+      const double S = squared_length(l1) + squared_length(l2) + squared_length(l3) +
+                       squared_length(l2 - l1) + squared_length(l3 - l1) + squared_length(l3 - l2);
+      const double c = std::cbrt(V), V23 = c * c;
+      const double E = S / V23;
+      const Vec3 sum_l = l1 + l2 + l3;
+      const Vec3 gt = (-2.0 / V23) * sum_l + (-2.0 * E / (3.0 * V)) * n0;
+      g += mu * gt;
+      // (6/V^(2/3)) I - (2/(3V)) (g n0^T + n0 g^T) + (2/(9 V^2)) E n0 n0^T
+      // (DESIGN.md: the paper's minus sign before the last term is a misprint).
+      add_scaled_identity(H, mu * 6.0 / V23);
+      add_symmetric_outer(H, -mu * 2.0 / (3.0 * V), gt, n0);
+      add_outer(H, mu * 2.0 * E / (9.0 * V * V), n0);
+    }
+    if(mu < 1)
+    {
+      const double w = 1 - mu;
+      g += (w * (V * V - nu * nu) / (nu * V * V)) * n0;
+      add_outer(H, w * 2.0 * nu / (V * V * V), n0);
+    }
+  }
+
+  // Largest t in (0, 1] such that V(x + s d) > keep * V(x) for all s in [0, t].
+  // V along the motion is a cubic in s.
+  static double max_step(const Vec3* x, const Vec3* d, double keep)
+  {
+    const Vec3 l1 = x[1] - x[0], l2 = x[2] - x[0], l3 = x[3] - x[0];
+    const Vec3 m1 = d[1] - d[0], m2 = d[2] - d[0], m3 = d[3] - d[0];
+    const double c0 = det(l1, l2, l3);
+    const double c1 = det(m1, l2, l3) + det(l1, m2, l3) + det(l1, l2, m3);
+    const double c2 = det(l1, m2, m3) + det(m1, l2, m3) + det(m1, m2, l3);
+    const double c3 = det(m1, m2, m3);
+    const double f0 = (1 - keep) * c0;
+    auto f = [&](double s) { return ((c3 * s + c2) * s + c1) * s + f0; };
+    // Split [0,1] at the critical points so that f is monotone on each piece.
+    double breaks[4];
+    int nb = 0;
+    breaks[nb++] = 0;
+    const double a = 3 * c3, b = 2 * c2, c = c1;
+    if(a != 0)
+    {
+      const double disc = b * b - 4 * a * c;
+      if(disc >= 0)
+      {
+        const double r = std::sqrt(disc);
+        const double q = -0.5 * (b + (b >= 0 ? r : -r));
+        double r1 = q / a, r2 = (q != 0) ? c / q : r1;
+        if(r1 > r2) std::swap(r1, r2);
+        if(r1 > 0 && r1 < 1) breaks[nb++] = r1;
+        if(r2 > 0 && r2 < 1 && r2 != r1) breaks[nb++] = r2;
+      }
+    }
+    else if(b != 0)
+    {
+      const double r1 = -c / b;
+      if(r1 > 0 && r1 < 1) breaks[nb++] = r1;
+    }
+    breaks[nb++] = 1;
+    for(int i = 1; i < nb; ++i)
+    {
+      if(f(breaks[i]) > 0) continue;
+      double lo = breaks[i - 1], hi = breaks[i]; // f(lo) > 0 >= f(hi)
+      for(int it = 0; it < 40; ++it)
+      {
+        const double mid = 0.5 * (lo + hi);
+        if(f(mid) > 0) lo = mid; else hi = mid;
+      }
+      return lo;
+    }
+    return 1.0;
+  }
+
+  // Inward face normals: N_k = grad_{x_k} V, the normal of the face opposite x_k.
+  static void face_normals(const Vec3* x, Vec3* N)
+  {
+    for(int k = 0; k < 4; ++k)
+    {
+      const int* p = relabel(k);
+      N[k] = cross(x[p[3]] - x[p[1]], x[p[2]] - x[p[1]]);
+    }
+  }
+
+  // Cosines of the largest and smallest dihedral angles: the smallest angle
+  // has the largest cosine. Works on cosines so the guard needs no acos.
+  static void angle_cosine_extremes(const Vec3* x, double& cos_of_min_angle, double& cos_of_max_angle)
+  {
+    Vec3 N[4];
+    face_normals(x, N);
+    double inv[4];
+    for(int k = 0; k < 4; ++k) inv[k] = 1.0 / std::sqrt(squared_length(N[k]));
+    double hi = -2, lo = 2;
+    for(int i = 0; i < 4; ++i)
+      for(int j = i + 1; j < 4; ++j)
+      {
+        const double c = -dot(N[i], N[j]) * inv[i] * inv[j];
+        hi = (std::max)(hi, c);
+        lo = (std::min)(lo, c);
+      }
+    cos_of_min_angle = hi;
+    cos_of_max_angle = lo;
+  }
+
+  // CGAL's exact orientation predicate: the final word on validity.
+  static bool is_positive_exact(const Vec3* x)
+  {
+    typedef CGAL::Exact_predicates_inexact_constructions_kernel::Point_3 P;
+    return CGAL::orientation(P(x[0][0], x[0][1], x[0][2]), P(x[1][0], x[1][1], x[1][2]),
+                             P(x[2][0], x[2][1], x[2][2]), P(x[3][0], x[3][1], x[3][2])) == CGAL::POSITIVE;
+  }
+
+  // Relative floating-point size below which the exact predicate is consulted.
+  static bool needs_exact_check(const Vec3* x, double V)
+  {
+    const double L2 = (std::max)({squared_length(x[1] - x[0]), squared_length(x[2] - x[0]),
+                                  squared_length(x[3] - x[0])});
+    return V <= 1e-10 * L2 * std::sqrt(L2);
+  }
+};
+
+} // namespace internal
+} // namespace Variational_mesh_optimization
+} // namespace CGAL
+
+#endif

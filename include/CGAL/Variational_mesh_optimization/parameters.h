@@ -1,0 +1,120 @@
+// Named parameters of the package, in CGAL's style.
+//
+// CGAL's own parameters are reused where they exist (number_of_iterations,
+// maximum_running_time, vertex_is_constrained_map, verbose). The package adds
+// the ones CGAL lacks. Package parameters chain with each other, and CGAL's
+// member functions chain after them:
+//   VMO::parameters::mu(0.5).convergence_tolerance(0).number_of_iterations(20)
+// CGAL's parameter objects have no member for package parameters (writing
+// `CGAL::parameters::number_of_iterations(20).mu(0.5)` fails to compile with
+// "has no member named 'mu'"), so to put package parameters after CGAL ones,
+// pass CGAL's pack as the second argument:
+//   VMO::parameters::mu(0.5, CGAL::parameters::number_of_iterations(20))
+#ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_PARAMETERS_H
+#define CGAL_VARIATIONAL_MESH_OPTIMIZATION_PARAMETERS_H
+
+#include <CGAL/Named_function_parameters.h>
+#include <CGAL/boost/graph/named_params_helper.h>
+#include <CGAL/Variational_mesh_optimization/internal/optimizer_kernel.h>
+
+#include <cstdio>
+#include <functional>
+#include <stdexcept>
+
+namespace CGAL {
+namespace Variational_mesh_optimization {
+namespace internal_np {
+enum mu_t { mu };
+enum convergence_tolerance_t { convergence_tolerance };
+enum worst_element_guard_t { worst_element_guard };
+enum iteration_callback_t { iteration_callback };
+enum direction_rule_t { direction_rule };
+} // namespace internal_np
+
+namespace parameters {
+
+#define CGAL_VMO_PACKAGE_PARAMETERS(X) X(mu) X(convergence_tolerance) X(worst_element_guard) \
+  X(iteration_callback) X(direction_rule)
+
+/// A CGAL named-parameter pack that also chains the package's parameters.
+/// It is a `CGAL::Named_function_parameters`, so CGAL's lookup functions and
+/// CGAL's own chaining members work on it.
+template <typename T, typename Tag, typename Base = CGAL::internal_np::No_property>
+struct Package_parameters : CGAL::Named_function_parameters<T, Tag, Base>
+{
+  using CGAL_parameters = CGAL::Named_function_parameters<T, Tag, Base>;
+  using CGAL_parameters::CGAL_parameters;
+
+#define CGAL_VMO_MEMBER(NAME)                                                                   \
+  template <typename V>                                                                        \
+  Package_parameters<V, internal_np::NAME##_t, CGAL_parameters> NAME(const V& value) const     \
+  {                                                                                            \
+    return Package_parameters<V, internal_np::NAME##_t, CGAL_parameters>(value, *this);        \
+  }
+  CGAL_VMO_PACKAGE_PARAMETERS(CGAL_VMO_MEMBER)
+#undef CGAL_VMO_MEMBER
+};
+
+// Free functions: `NAME(value)` starts a chain; `NAME(value, others)` puts the
+// parameter in front of an existing pack (for example CGAL's).
+#define CGAL_VMO_FREE_FUNCTION(NAME)                                                             \
+  template <typename T>                                                                         \
+  Package_parameters<T, internal_np::NAME##_t> NAME(const T& value)                             \
+  {                                                                                             \
+    return Package_parameters<T, internal_np::NAME##_t>(value);                                 \
+  }                                                                                             \
+  template <typename T, typename NP_T, typename NP_Tag, typename NP_Base>                       \
+  Package_parameters<T, internal_np::NAME##_t, CGAL::Named_function_parameters<NP_T, NP_Tag, NP_Base>> \
+  NAME(const T& value, const CGAL::Named_function_parameters<NP_T, NP_Tag, NP_Base>& others)     \
+  {                                                                                             \
+    return Package_parameters<T, internal_np::NAME##_t,                                         \
+                              CGAL::Named_function_parameters<NP_T, NP_Tag, NP_Base>>(value, others); \
+  }
+
+// mu: weight of the angle energy: 1 conformal (default), 0.5 isometric, any value in [0, 1].
+// convergence_tolerance: relative energy decrease below which the run stops (default 1e-4; 0 disables).
+// worst_element_guard: never lower the worst angle of the movable elements (default true).
+// iteration_callback: a callable `bool(const Iteration_report&)`; returning false stops the run.
+// direction_rule: `Direction_rule::NEWTON` (default) or `Direction_rule::LAPLACIAN` (a baseline).
+CGAL_VMO_PACKAGE_PARAMETERS(CGAL_VMO_FREE_FUNCTION)
+#undef CGAL_VMO_FREE_FUNCTION
+
+} // namespace parameters
+
+namespace internal {
+
+// Reads the options shared by every front end from a named-parameter pack.
+template <class NamedParameters>
+Kernel_options kernel_options_from(const NamedParameters& np)
+{
+  using CGAL::parameters::choose_parameter;
+  using CGAL::parameters::get_parameter;
+  Kernel_options o;
+  o.mu = choose_parameter(get_parameter(np, internal_np::mu), 1.0);
+  o.max_iterations = choose_parameter(get_parameter(np, CGAL::internal_np::number_of_iterations), 10);
+  o.time_limit = choose_parameter(get_parameter(np, CGAL::internal_np::maximum_running_time), 0.0);
+  o.convergence = choose_parameter(get_parameter(np, internal_np::convergence_tolerance), 1e-4);
+  o.worst_element_guard = choose_parameter(get_parameter(np, internal_np::worst_element_guard), true);
+  o.direction = choose_parameter(get_parameter(np, internal_np::direction_rule), Direction_rule::NEWTON);
+  o.callback = choose_parameter(get_parameter(np, internal_np::iteration_callback),
+                                std::function<bool(const Iteration_report&)>());
+  const bool verbose = choose_parameter(get_parameter(np, CGAL::internal_np::verbose), false);
+  if(verbose)
+  {
+    auto user = o.callback;
+    o.callback = [user](const Iteration_report& r) {
+      std::fprintf(stderr, "iteration %3d  energy %.6g  min angle %.3f  max angle %.3f  moved %zu  %.2fs\n",
+                   r.iteration, r.energy, r.min_angle, r.max_angle, r.moved_vertices, r.seconds);
+      return user ? user(r) : true;
+    };
+  }
+  if(!(o.mu >= 0 && o.mu <= 1)) throw std::invalid_argument("mu must lie in [0, 1]");
+  if(o.max_iterations < 0) throw std::invalid_argument("number_of_iterations must not be negative");
+  return o;
+}
+
+} // namespace internal
+} // namespace Variational_mesh_optimization
+} // namespace CGAL
+
+#endif

@@ -1,0 +1,112 @@
+// Variational optimization of a Mesh_complex_3_in_triangulation_3, such as
+// the output of CGAL::make_mesh_3, with fixed connectivity.
+#ifndef CGAL_VARIATIONAL_OPTIMIZE_MESH_3_H
+#define CGAL_VARIATIONAL_OPTIMIZE_MESH_3_H
+
+#include <CGAL/Variational_mesh_optimization/internal/optimizer_kernel.h>
+#include <CGAL/Variational_mesh_optimization/internal/tetrahedron_element.h>
+#include <CGAL/Variational_mesh_optimization/parameters.h>
+#include <CGAL/Handle_hash_function.h>
+#include <CGAL/number_utils.h>
+#include <CGAL/Mesh_optimization_return_code.h>
+#include <CGAL/property_map.h>
+
+#include <cstdint>
+#include <iterator>
+#include <unordered_map>
+#include <vector>
+
+namespace CGAL {
+
+/// Improves the shape (and, with `mu < 1`, the size) of the tetrahedra of
+/// `c3t3` by the variational method of Jiao, Wang & Zha, moving vertices only:
+/// the triangulation keeps its combinatorics, and every finite cell of the
+/// triangulation (in the complex or not) stays positively oriented.
+///
+/// The elements are the cells in the complex. Vertices of dimension 3 (inside
+/// a subdomain) move; vertices on surfaces, curves and corners (dimension < 3),
+/// vertices on the convex hull of the triangulation, and vertices with
+/// `get(vertex_is_constrained_map, v)` true stay.
+///
+/// Moving vertices breaks the Delaunay (regular) property of the
+/// triangulation: do not run CGAL's refinement or ODT / Lloyd / exude after it.
+///
+/// Named parameters: see `Variational_mesh_optimization::optimize_tetrahedral_mesh`;
+/// `vertex_is_constrained_map` here maps `Vertex_handle` to `bool`.
+///
+/// Returns why the run stopped: `MAX_ITERATION_NUMBER_REACHED`,
+/// `CONVERGENCE_REACHED`, `TIME_LIMIT_REACHED`, `CANT_IMPROVE_ANYMORE`,
+/// `ALL_VERTICES_FROZEN`, or `BOUND_REACHED` when the callback stopped it.
+template <class C3T3, class NamedParameters = parameters::Default_named_parameters>
+Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
+                                                          const NamedParameters& np = parameters::default_values())
+{
+  namespace VMO = Variational_mesh_optimization;
+  using VMO::internal::Vec3;
+  using Kernel = VMO::internal::Optimizer_kernel<VMO::internal::Tetrahedron_element>;
+  using Tr = typename C3T3::Triangulation;
+  using Vertex_handle = typename Tr::Vertex_handle;
+  using GT = typename Tr::Geom_traits;
+
+  const VMO::internal::Kernel_options options = VMO::internal::kernel_options_from(np);
+  Tr& tr = c3t3.triangulation();
+
+  std::unordered_map<Vertex_handle, std::uint32_t, Handle_hash_function> index;
+  std::vector<Vertex_handle> handles;
+  std::vector<Vec3> x;
+  index.reserve(tr.number_of_vertices());
+  for(auto vit = tr.finite_vertices_begin(); vit != tr.finite_vertices_end(); ++vit)
+  {
+    const auto p = tr.geom_traits().construct_point_3_object()(tr.point(vit));
+    index.emplace(vit, std::uint32_t(handles.size()));
+    handles.push_back(vit);
+    x.push_back(Vec3{CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z())});
+  }
+
+  // Cells in the complex carry energy; the other finite cells only have to
+  // stay valid. CGAL's finite cells are positively oriented.
+  std::vector<Kernel::Element_vertices> elements;
+  elements.reserve(tr.number_of_finite_cells());
+  auto add_cell = [&](auto c) {
+    Kernel::Element_vertices e;
+    for(int k = 0; k < 4; ++k) e[k] = index.at(c->vertex(k));
+    elements.push_back(e);
+  };
+  for(auto cit = c3t3.cells_in_complex_begin(); cit != c3t3.cells_in_complex_end(); ++cit) add_cell(cit);
+  const std::size_t number_of_energy_elements = elements.size();
+  for(auto cit = tr.finite_cells_begin(); cit != tr.finite_cells_end(); ++cit)
+    if(!c3t3.is_in_complex(cit)) add_cell(cit);
+
+  using parameters::choose_parameter;
+  using parameters::get_parameter;
+  auto constrained = choose_parameter(get_parameter(np, internal_np::vertex_is_constrained),
+                                      Constant_property_map<Vertex_handle, bool>(false));
+  // Hull vertices stay: moving one could invalidate an infinite cell.
+  std::vector<Vertex_handle> hull;
+  if(tr.dimension() == 3) tr.adjacent_vertices(tr.infinite_vertex(), std::back_inserter(hull));
+  std::vector<std::uint8_t> motion(handles.size(), 0);
+  for(std::size_t i = 0; i < handles.size(); ++i)
+  {
+    const Vertex_handle v = handles[i];
+    if(c3t3.in_dimension(v) == 3 && !get(constrained, v)) motion[i] = 3;
+  }
+  for(Vertex_handle v : hull) motion[index.at(v)] = 0;
+
+  Kernel kernel(x, elements, number_of_energy_elements, motion);
+  const VMO::Optimization_result result = kernel.run(options);
+
+  auto weight = tr.geom_traits().compute_weight_3_object();
+  auto make_weighted = tr.geom_traits().construct_weighted_point_3_object();
+  using Bare_point = typename GT::Point_3;
+  for(std::size_t i = 0; i < handles.size(); ++i)
+  {
+    if(motion[i] == 0) continue;
+    const Vertex_handle v = handles[i];
+    v->set_point(make_weighted(Bare_point(x[i][0], x[i][1], x[i][2]), weight(tr.point(v))));
+  }
+  return result.code;
+}
+
+} // namespace CGAL
+
+#endif

@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# Sets everything up, then runs the main job: mesh CGAL's hand sample with
+# Mesh_3 (no optimizers), improve it, print a before/after table.
+# usage: scripts/demo.sh [OUTPUT_DIR]   (default: ./vmo-demo)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+./build/vmo demo "${1:-vmo-demo}"

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Installs the Debian packages the project needs (when missing), then
+# configures and builds everything in ./build.
+# usage: scripts/setup.sh [extra CMake arguments]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+packages=(g++ cmake make python3 libcgal-dev libcgal-demo libeigen3-dev libtbb-dev libtet1.5-dev tetgen
+          libgmp-dev libmpfr-dev libboost-dev)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg -s "$p" > /dev/null 2>&1 || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "installing: ${missing[*]}"
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo=sudo
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${missing[@]}" > /dev/null
+fi
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "$@" > build.configure.log 2>&1 || { cat build.configure.log; exit 1; }
+jobs=$(nproc 2> /dev/null || echo 2)
+cmake --build build -j "$jobs"

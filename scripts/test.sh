@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Sets everything up, then runs the tests with CTest.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+cd build
+ctest --output-on-failure -j 2
+# A short smoke run of the benchmark (the real runs are outside CI).
+./benchmark/benchmark_tetrahedral --smoke

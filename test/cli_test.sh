@@ -1,0 +1,150 @@
+#!/usr/bin/env bash
+# Command-line contract of vmo: good runs keep everything but coordinates;
+# each kind of bad input gives a message naming file, line and problem, a
+# non-zero exit, no output file, and leaves the input untouched.
+# usage: cli_test.sh VMO WORKDIR [DATA_DIR]
+set -u
+vmo=$1
+work=$2
+data=${3:-}
+rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
+passed=0
+failed=0
+ok() { passed=$((passed + 1)); }
+bad() { failed=$((failed + 1)); echo "FAILED: $*"; }
+
+# A 2x2x2 lattice: 27 vertices, 48 tetrahedra, boundary triangles with references.
+python3 - <<'PY'
+import itertools
+n = 2
+idx = lambda i, j, k: (i * (n + 1) + j) * (n + 1) + k + 1
+pts = [(i, j, k) for i in range(n + 1) for j in range(n + 1) for k in range(n + 1)]
+def det(a, b, c, d):
+    u = [b[t] - a[t] for t in range(3)]; v = [c[t] - a[t] for t in range(3)]; w = [d[t] - a[t] for t in range(3)]
+    return u[0]*(v[1]*w[2]-v[2]*w[1]) - u[1]*(v[0]*w[2]-v[2]*w[0]) + u[2]*(v[0]*w[1]-v[1]*w[0])
+tets = []
+for i, j, k in itertools.product(range(n), repeat=3):
+    for path in itertools.permutations(range(3)):
+        c = [i, j, k]; t = [idx(*c)]
+        for s in path:
+            c[s] += 1; t.append(idx(*c))
+        p = [pts[v - 1] for v in t]
+        if det(*p) < 0: t[2], t[3] = t[3], t[2]
+        tets.append(t)
+# jitter the centre vertex so there is something to improve
+pts[idx(1, 1, 1) - 1] = (1.3, 0.8, 1.2)
+with open("cube.mesh", "w") as f:
+    f.write("MeshVersionFormatted 2\n# a comment line\nDimension 3\nVertices\n%d\n" % len(pts))
+    for v, p in enumerate(pts):
+        f.write("%g %g %g %d\n" % (p[0], p[1], p[2], 7 if v % 2 else 0))
+    f.write("Corners\n2\n1\n27\n")
+    f.write("Triangles\n2\n1 2 4 11\n1 3 4 12\n")
+    f.write("Tetrahedra\n%d\n" % len(tets))
+    for t in tets:
+        f.write("%d %d %d %d 3\n" % tuple(t))
+    f.write("End\n")
+PY
+cp cube.mesh cube.orig
+
+expect_fail() { # name, expected exit code, expected text, command...
+  local name=$1 code=$2 text=$3
+  shift 3
+  "$@" > out.txt 2> err.txt
+  local rc=$?
+  if [ "$rc" -ne "$code" ]; then bad "$name: exit $rc, expected $code ($(cat err.txt))"; return; fi
+  if ! grep -qF -- "$text" err.txt; then bad "$name: message lacks '$text': $(cat err.txt)"; return; fi
+  ok
+}
+
+# ---- good runs
+if "$vmo" optimize cube.mesh -o out.mesh --report report.json --iterations 5 > out.txt 2> err.txt; then ok; else bad "optimize failed: $(cat err.txt)"; fi
+cmp -s cube.mesh cube.orig && ok || bad "the input was modified"
+python3 - <<'PY' && ok || bad "output does not keep the input's structure"
+import json
+def sections(path):
+    lines = [l.split('#')[0].split() for l in open(path)]
+    return [t for l in lines for t in l]
+a, b = sections("cube.mesh"), sections("out.mesh")
+assert len(a) == len(b), (len(a), len(b))
+# Every token but the coordinates is kept (vertex refs, triangles, tets, corners).
+iv = a.index("Vertices"); n = int(a[iv + 1])
+coords = set(range(iv + 2, iv + 2 + 4 * n))
+for i, (x, y) in enumerate(zip(a, b)):
+    if i in coords and (i - iv - 2) % 4 != 3:
+        continue
+    assert x == y, (i, x, y)
+# The jittered centre moved, the boundary did not.
+va = [list(map(float, a[iv + 2 + 4 * v: iv + 5 + 4 * v])) for v in range(n)]
+vb = [list(map(float, b[iv + 2 + 4 * v: iv + 5 + 4 * v])) for v in range(n)]
+assert va[13] != vb[13]
+assert all(va[v] == vb[v] for v in range(n) if v != 13)
+r = json.load(open("report.json"))
+assert r["after"]["min_dihedral_angle"] > r["before"]["min_dihedral_angle"]
+assert r["after"]["inverted_or_flat"] == 0
+assert len(r["history"]) >= 2 and r["history"][0]["iteration"] == 0
+PY
+for flag in --conformal --isometric "--mu 0.3" --fixed-boundary "--threads 1" "--time-limit 10"; do
+  # shellcheck disable=SC2086
+  if "$vmo" optimize cube.mesh -o out2.mesh $flag > /dev/null 2> err.txt; then ok; else bad "optimize $flag: $(cat err.txt)"; fi
+done
+if "$vmo" quality out.mesh --json > q.json 2> err.txt && python3 -c "import json; q = json.load(open('q.json')); assert q['tetrahedra'] == 48"; then ok; else bad "quality --json"; fi
+if "$vmo" quality out.mesh > q.txt 2> err.txt && grep -q "min dihedral angle" q.txt; then ok; else bad "quality"; fi
+
+# ---- bad input: message names file and line, exit 1, no output written
+expect_fail "missing file" 1 "nothing.mesh: cannot open" "$vmo" optimize nothing.mesh -o o.mesh
+sed '7s/.*/1 0 abc 0/' cube.mesh > malformed.mesh
+expect_fail "malformed number" 1 "malformed.mesh:7: expected a number" "$vmo" optimize malformed.mesh -o o.mesh
+head -n 20 cube.mesh > truncated.mesh
+expect_fail "truncated file" 1 "truncated.mesh:20: unexpected end of file" "$vmo" optimize truncated.mesh -o o.mesh
+line=$(grep -n "^Tetrahedra" cube.mesh | cut -d: -f1)
+sed "$((line + 3))s/^[0-9]*/99/" cube.mesh > range.mesh
+expect_fail "index out of range" 1 "range.mesh:$((line + 3)): in Tetrahedra record 2 of 48 refers to vertex 99; vertices are numbered 1..27" "$vmo" optimize range.mesh -o o.mesh
+sed '8s/.*/nan 0 0 0/' cube.mesh > nonfinite.mesh
+expect_fail "non-finite coordinate" 1 "nonfinite.mesh:8: vertex 3 has a non-finite coordinate" "$vmo" optimize nonfinite.mesh -o o.mesh
+sed '9s/.*/inf 1 0 0/' cube.mesh > infinite.mesh
+expect_fail "infinite coordinate" 1 "infinite.mesh:9: vertex 4 has a non-finite coordinate" "$vmo" optimize infinite.mesh -o o.mesh
+# swap two vertices of the first tetrahedron: inverted
+awk -v l=$((line + 2)) 'NR == l { t = $1; $1 = $2; $2 = t } { print }' cube.mesh > inverted.mesh
+expect_fail "inverted tetrahedron" 1 "inverted.mesh:$((line + 2)): tetrahedron 1 is inverted" "$vmo" optimize inverted.mesh -o o.mesh
+# make the first tetrahedron flat: move its fourth vertex into the plane of the first three
+python3 - <<'PY'
+lines = open("cube.mesh").read().split("\n")
+iv = lines.index("Vertices"); it = lines.index("Tetrahedra")
+t = list(map(int, lines[it + 2].split()[:4]))
+p = [list(map(float, lines[iv + 1 + v].split()[:3])) for v in t]
+q = [p[0][c] + (p[1][c] - p[0][c]) + (p[2][c] - p[0][c]) for c in range(3)]
+ref = lines[iv + 1 + t[3]].split()[3]
+lines[iv + 1 + t[3]] = "%r %r %r %s" % (q[0], q[1], q[2], ref)
+open("flat.mesh", "w").write("\n".join(lines))
+PY
+expect_fail "flat tetrahedron" 1 "flat.mesh:$((line + 2)): tetrahedron 1 is flat" "$vmo" optimize flat.mesh -o o.mesh
+printf 'MeshVersionFormatted 2\nDimension 2\nVertices\n0\nEnd\n' > dim2.mesh
+expect_fail "dimension 2" 1 "dim2.mesh:2: dimension 2 is not supported" "$vmo" optimize dim2.mesh -o o.mesh
+printf 'MeshVersionFormatted 2\nDimension 3\nVertices\n1\n0 0 0 0\nEnd\n' > notets.mesh
+expect_fail "no tetrahedra" 1 "notets.mesh: the mesh has no tetrahedra" "$vmo" optimize notets.mesh -o o.mesh
+[ -e o.mesh ] && bad "a failed run left o.mesh" || ok
+ls ./*.tmp.* > /dev/null 2>&1 && bad "a temporary file was left behind" || ok
+
+# ---- bad command lines: exit 2
+expect_fail "unknown option" 2 "unknown option '--frobnicate'" "$vmo" optimize cube.mesh -o o.mesh --frobnicate
+expect_fail "missing output" 2 "missing -o OUT" "$vmo" optimize cube.mesh
+expect_fail "output overwrites input" 2 "would overwrite the input" "$vmo" optimize cube.mesh -o cube.mesh
+expect_fail "output overwrites input (other path)" 2 "would overwrite the input" "$vmo" optimize cube.mesh -o ./cube.mesh
+expect_fail "bad mu" 2 "--mu must lie in [0, 1]" "$vmo" optimize cube.mesh -o o.mesh --mu 2
+expect_fail "bad iterations" 2 "option --iterations expects a non-negative integer, got 'x'" "$vmo" optimize cube.mesh -o o.mesh --iterations x
+expect_fail "missing value" 2 "option --report needs a value" "$vmo" optimize cube.mesh -o o.mesh --report
+expect_fail "unknown command" 2 "unknown command 'smooth'" "$vmo" smooth cube.mesh
+cmp -s cube.mesh cube.orig && ok || bad "the input was modified by a failed run"
+
+# ---- meshing from a surface
+if [ -n "$data" ] && [ -f "$data/meshes/hand.off" ]; then
+  if "$vmo" mesh "$data/meshes/hand.off" -o hand.mesh --size 0.1 > out.txt 2> err.txt && "$vmo" quality hand.mesh > /dev/null; then ok; else bad "mesh: $(cat err.txt)"; fi
+  if "$vmo" mesh "$data/meshes/hand.off" -o hand-tetgen.mesh --size 0.1 --tetgen > out.txt 2> err.txt && "$vmo" quality hand-tetgen.mesh > /dev/null; then ok; else bad "mesh --tetgen: $(cat err.txt)"; fi
+  if "$vmo" optimize hand.mesh -o hand-opt.mesh > /dev/null 2> err.txt; then ok; else bad "optimize hand: $(cat err.txt)"; fi
+  printf 'OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' > open.off
+  expect_fail "open surface" 1 "open.off: the surface is not closed" "$vmo" mesh open.off -o o.mesh
+  expect_fail "missing surface" 1 "none.off: cannot read a surface mesh" "$vmo" mesh none.off -o o.mesh
+fi
+
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]

@@ -1,0 +1,384 @@
+// Tests of the shared kernel on plain arrays: every gradient and Hessian the
+// code uses against central finite differences, the step bound, and the
+// array front end on jittered lattices (validity with CGAL's exact
+// predicate, fixed vertices, guard, thread independence, parameters).
+#include <CGAL/Variational_mesh_optimization/optimize_tetrahedral_mesh.h>
+#include <CGAL/Variational_mesh_optimization/tetrahedral_mesh_quality.h>
+
+#include "test_support.h"
+
+#ifdef CGAL_LINKED_WITH_TBB
+#include <tbb/global_control.h>
+#endif
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+namespace VMO = CGAL::Variational_mesh_optimization;
+using VMO::internal::Sym3;
+using VMO::internal::Tetrahedron_element;
+using VMO::internal::Vec3;
+using namespace VMO::internal; // Vec3 arithmetic
+
+static std::mt19937 rng(12345);
+
+static double uniform(double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); }
+
+// A random positively oriented tetrahedron, from well shaped to nearly flat.
+static void random_tetrahedron(Vec3* x)
+{
+  for(;;)
+  {
+    for(int k = 0; k < 4; ++k) x[k] = Vec3{uniform(-1, 1), uniform(-1, 1), uniform(-1, 1)};
+    double V = Tetrahedron_element::signed_measure(x);
+    if(V < 0) { std::swap(x[0], x[1]); V = -V; }
+    if(V > 1e-3) return;
+  }
+}
+
+static void test_regular_tetrahedron()
+{
+  const double s = 1 / std::sqrt(2.0);
+  Vec3 x[4] = {Vec3{1, 0, -s}, Vec3{-1, 0, -s}, Vec3{0, 1, s}, Vec3{0, -1, s}};
+  if(Tetrahedron_element::signed_measure(x) < 0) std::swap(x[0], x[1]);
+  const double e = Tetrahedron_element::energy(x, 1.0, 1.0);
+  CHECK_MSG(std::abs(e - 6 * std::cbrt(2.0)) < 1e-12, "regular tetrahedron energy %.15g", e);
+  const double V = Tetrahedron_element::signed_measure(x);
+  CHECK(std::abs(Tetrahedron_element::energy(x, 0.0, V) - 2.0) < 1e-12);
+  // The regular tetrahedron is a critical point of the angle energy.
+  for(int k = 0; k < 4; ++k)
+  {
+    Vec3 g{0, 0, 0};
+    Sym3 H{};
+    Tetrahedron_element::add_vertex_derivatives(x, k, 1.0, 1.0, g, H);
+    CHECK(std::sqrt(VMO::internal::squared_length(g)) < 1e-12);
+  }
+}
+
+// Central differences of energy() against add_vertex_derivatives().
+static void test_derivatives_against_finite_differences()
+{
+  const double mus[] = {1.0, 0.5, 0.0, 0.3};
+  double worst_gradient = 0, worst_hessian = 0;
+  int samples = 0;
+  for(int trial = 0; trial < 3000; ++trial)
+  {
+    Vec3 x[4];
+    random_tetrahedron(x);
+    const double mu = mus[trial % 4];
+    const double nu = Tetrahedron_element::signed_measure(x) * uniform(0.3, 3.0);
+    for(int k = 0; k < 4; ++k)
+    {
+      Vec3 g{0, 0, 0};
+      Sym3 H{};
+      Tetrahedron_element::add_vertex_derivatives(x, k, mu, nu, g, H);
+      const double scale = std::cbrt(Tetrahedron_element::signed_measure(x));
+      const double h = 1e-5 * scale;
+      // gradient
+      Vec3 fd_g;
+      for(int c = 0; c < 3; ++c)
+      {
+        Vec3 xp[4] = {x[0], x[1], x[2], x[3]}, xm[4] = {x[0], x[1], x[2], x[3]};
+        xp[k][c] += h;
+        xm[k][c] -= h;
+        fd_g[c] = (Tetrahedron_element::energy(xp, mu, nu) - Tetrahedron_element::energy(xm, mu, nu)) / (2 * h);
+      }
+      const double gnorm = std::sqrt(VMO::internal::squared_length(g)) + 1e-8;
+      worst_gradient = (std::max)(worst_gradient, std::sqrt(VMO::internal::squared_length(fd_g - g)) / gnorm);
+      // Hessian: differences of the analytic gradient.
+      double full[3][3] = {{H[0], H[3], H[4]}, {H[3], H[1], H[5]}, {H[4], H[5], H[2]}};
+      double fd_h[3][3], norm = 0, err = 0;
+      for(int c = 0; c < 3; ++c)
+      {
+        Vec3 xp[4] = {x[0], x[1], x[2], x[3]}, xm[4] = {x[0], x[1], x[2], x[3]};
+        xp[k][c] += h;
+        xm[k][c] -= h;
+        Vec3 gp{0, 0, 0}, gm{0, 0, 0};
+        Sym3 dummy{};
+        Tetrahedron_element::add_vertex_derivatives(xp, k, mu, nu, gp, dummy);
+        Tetrahedron_element::add_vertex_derivatives(xm, k, mu, nu, gm, dummy);
+        for(int r = 0; r < 3; ++r) fd_h[r][c] = (gp[r] - gm[r]) / (2 * h);
+      }
+      for(int r = 0; r < 3; ++r)
+        for(int c = 0; c < 3; ++c)
+        {
+          norm += full[r][c] * full[r][c];
+          err += (full[r][c] - fd_h[r][c]) * (full[r][c] - fd_h[r][c]);
+        }
+      worst_hessian = (std::max)(worst_hessian, std::sqrt(err / norm));
+      ++samples;
+    }
+  }
+  CHECK_MSG(worst_gradient < 1e-5, "worst relative gradient error %.3g over %d samples", worst_gradient, samples);
+  CHECK_MSG(worst_hessian < 1e-5, "worst relative Hessian error %.3g over %d samples", worst_hessian, samples);
+}
+
+// DESIGN.md: with the corrected sign the Hessian is positive definite for
+// every positively oriented tetrahedron, for every mu in [0, 1].
+static void test_hessian_positive_definite()
+{
+  int not_pd = 0;
+  for(int trial = 0; trial < 20000; ++trial)
+  {
+    Vec3 x[4];
+    random_tetrahedron(x);
+    const double mu = uniform(0, 1);
+    const double nu = Tetrahedron_element::signed_measure(x) * uniform(0.3, 3.0);
+    for(int k = 0; k < 4; ++k)
+    {
+      Vec3 g{0, 0, 0};
+      Sym3 H{};
+      Tetrahedron_element::add_vertex_derivatives(x, k, mu, nu, g, H);
+      // Sylvester's criterion on the leading minors.
+      const double m1 = H[0], m2 = H[0] * H[1] - H[3] * H[3];
+      const double m3 = H[0] * (H[1] * H[2] - H[5] * H[5]) - H[3] * (H[3] * H[2] - H[5] * H[4]) +
+                        H[4] * (H[3] * H[5] - H[1] * H[4]);
+      if(!(m1 > 0 && m2 > 0 && m3 > 0)) ++not_pd;
+    }
+  }
+  CHECK_MSG(not_pd == 0, "%d Hessians not positive definite", not_pd);
+}
+
+// max_step: the element keeps more than `keep` of its volume all along the
+// step, and a longer step would break that.
+static void test_max_step()
+{
+  int violations = 0, not_tight = 0, limited = 0;
+  const double keep = 0.1;
+  for(int trial = 0; trial < 5000; ++trial)
+  {
+    Vec3 x[4], d[4];
+    random_tetrahedron(x);
+    const double amplitude = uniform(0.01, 2.0);
+    for(int k = 0; k < 4; ++k) d[k] = Vec3{uniform(-amplitude, amplitude), uniform(-amplitude, amplitude), uniform(-amplitude, amplitude)};
+    const double V0 = Tetrahedron_element::signed_measure(x);
+    const double t = Tetrahedron_element::max_step(x, d, keep);
+    for(int i = 1; i <= 100; ++i)
+    {
+      const double s = t * i / 100.0;
+      Vec3 y[4];
+      for(int k = 0; k < 4; ++k) y[k] = x[k] + s * d[k];
+      if(!(Tetrahedron_element::signed_measure(y) > keep * V0 * (1 - 1e-9))) { ++violations; break; }
+    }
+    if(t < 1)
+    {
+      ++limited;
+      Vec3 y[4];
+      const double s = (std::min)(1.0, t * 1.001 + 1e-9);
+      for(int k = 0; k < 4; ++k) y[k] = x[k] + s * d[k];
+      if(Tetrahedron_element::signed_measure(y) > keep * V0 * 1.001) ++not_tight;
+    }
+  }
+  CHECK_MSG(violations == 0, "%d steps lose too much volume", violations);
+  CHECK_MSG(not_tight == 0, "%d step bounds are not tight", not_tight);
+  CHECK(limited > 100); // the sample exercises the bound
+}
+
+// A lattice of n^3 cubes, each split into six tetrahedra around a diagonal,
+// with interior vertices jittered (keeping every tetrahedron valid).
+struct Lattice
+{
+  std::vector<std::array<double, 3>> points;
+  std::vector<std::array<int, 4>> tets;
+};
+
+static Lattice jittered_lattice(int n, double jitter)
+{
+  Lattice m;
+  auto id = [n](int i, int j, int k) { return (i * (n + 1) + j) * (n + 1) + k; };
+  for(int i = 0; i <= n; ++i)
+    for(int j = 0; j <= n; ++j)
+      for(int k = 0; k <= n; ++k) m.points.push_back({double(i), double(j), double(k)});
+  static const int paths[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  for(int i = 0; i < n; ++i)
+    for(int j = 0; j < n; ++j)
+      for(int k = 0; k < n; ++k)
+        for(const auto& path : paths)
+        {
+          int c[3] = {i, j, k};
+          std::array<int, 4> t;
+          t[0] = id(c[0], c[1], c[2]);
+          for(int s = 0; s < 3; ++s) { ++c[path[s]]; t[s + 1] = id(c[0], c[1], c[2]); }
+          const Vec3 x[4] = {m.points[t[0]], m.points[t[1]], m.points[t[2]], m.points[t[3]]};
+          if(Tetrahedron_element::signed_measure(x) < 0) std::swap(t[2], t[3]);
+          m.tets.push_back(t);
+        }
+  const auto original = m.points;
+  const std::vector<bool> boundary = VMO::boundary_vertices(m.points.size(), m.tets);
+  for(std::size_t v = 0; v < m.points.size(); ++v)
+  {
+    if(boundary[v]) continue;
+    for(int attempt = 0; attempt < 50; ++attempt)
+    {
+      for(int c = 0; c < 3; ++c) m.points[v][c] = original[v][c] + uniform(-jitter, jitter);
+      bool ok = true;
+      for(const auto& t : m.tets)
+        if(std::find(t.begin(), t.end(), int(v)) != t.end())
+        {
+          const Vec3 x[4] = {m.points[t[0]], m.points[t[1]], m.points[t[2]], m.points[t[3]]};
+          ok = ok && Tetrahedron_element::is_positive_exact(x);
+        }
+      if(ok) break;
+      m.points[v] = original[v];
+    }
+  }
+  return m;
+}
+
+static std::size_t count_invalid(const Lattice& m)
+{
+  std::size_t bad = 0;
+  for(const auto& t : m.tets)
+  {
+    const Vec3 x[4] = {m.points[t[0]], m.points[t[1]], m.points[t[2]], m.points[t[3]]};
+    if(!Tetrahedron_element::is_positive_exact(x)) ++bad;
+  }
+  return bad;
+}
+
+static void test_lattice_optimization()
+{
+  for(double mu : {1.0, 0.5})
+  {
+    Lattice m = jittered_lattice(8, 0.45);
+    CHECK(count_invalid(m) == 0);
+    const auto before = VMO::tetrahedral_mesh_quality(m.points, m.tets);
+    const std::vector<bool> boundary = VMO::boundary_vertices(m.points.size(), m.tets);
+    const auto start = m.points;
+    std::vector<double> min_angles;
+    const VMO::Optimization_result r = VMO::optimize_tetrahedral_mesh(
+      m.points, m.tets,
+      VMO::parameters::mu(mu).convergence_tolerance(0.0).number_of_iterations(15));
+    const auto after = VMO::tetrahedral_mesh_quality(m.points, m.tets);
+    CHECK(count_invalid(m) == 0);
+    CHECK(r.code == CGAL::MAX_ITERATION_NUMBER_REACHED);
+    CHECK(r.history.size() == 16);
+    bool boundary_kept = true;
+    for(std::size_t v = 0; v < m.points.size(); ++v)
+      if(boundary[v] && m.points[v] != start[v]) boundary_kept = false;
+    CHECK(boundary_kept);
+    CHECK_MSG(after.min_dihedral_angle > before.min_dihedral_angle + 5, "mu %.1f: min dihedral %.2f -> %.2f", mu,
+              before.min_dihedral_angle, after.min_dihedral_angle);
+    CHECK_MSG(after.max_dihedral_angle < before.max_dihedral_angle - 5, "mu %.1f: max dihedral %.2f -> %.2f", mu,
+              before.max_dihedral_angle, after.max_dihedral_angle);
+    CHECK(after.mean_inverse_mean_ratio < before.mean_inverse_mean_ratio);
+    bool guard_held = true;
+    for(std::size_t i = 1; i < r.history.size(); ++i)
+      if(r.history[i].min_angle < r.history[i - 1].min_angle || r.history[i].max_angle > r.history[i - 1].max_angle)
+        guard_held = false;
+    CHECK(guard_held);
+    if(mu == 1.0)
+    {
+      bool energy_decreased = r.history.back().energy < r.history.front().energy;
+      CHECK(energy_decreased);
+    }
+  }
+}
+
+static void test_laplacian_rule_keeps_validity()
+{
+  Lattice m = jittered_lattice(6, 0.45);
+  VMO::optimize_tetrahedral_mesh(m.points, m.tets,
+                                 VMO::parameters::direction_rule(VMO::Direction_rule::LAPLACIAN)
+                                   .worst_element_guard(false)
+                                   .number_of_iterations(10));
+  CHECK(count_invalid(m) == 0);
+}
+
+static void test_constrained_vertices_stay()
+{
+  Lattice m = jittered_lattice(5, 0.4);
+  std::vector<char> fixed(m.points.size(), 0);
+  for(std::size_t v = 0; v < fixed.size(); v += 3) fixed[v] = 1;
+  const auto start = m.points;
+  VMO::optimize_tetrahedral_mesh(
+    m.points, m.tets,
+    CGAL::parameters::vertex_is_constrained_map(CGAL::make_property_map(fixed)).number_of_iterations(5));
+  bool kept = true, some_moved = false;
+  for(std::size_t v = 0; v < fixed.size(); ++v)
+  {
+    if(fixed[v] && m.points[v] != start[v]) kept = false;
+    if(!fixed[v] && m.points[v] != start[v]) some_moved = true;
+  }
+  CHECK(kept);
+  CHECK(some_moved);
+}
+
+static void test_parameter_orders()
+{
+  Lattice a = jittered_lattice(4, 0.4), b = a;
+  const auto ra = VMO::optimize_tetrahedral_mesh(
+    a.points, a.tets, VMO::parameters::mu(0.5).convergence_tolerance(0.0).number_of_iterations(3));
+  const auto rb = VMO::optimize_tetrahedral_mesh(
+    b.points, b.tets,
+    VMO::parameters::convergence_tolerance(0.0, VMO::parameters::mu(0.5, CGAL::parameters::number_of_iterations(3))));
+  CHECK(ra.history.size() == 4);
+  CHECK(rb.history.size() == 4);
+  CHECK(a.points == b.points);
+  int calls = 0;
+  Lattice c = jittered_lattice(4, 0.4);
+  const auto rc = VMO::optimize_tetrahedral_mesh(
+    c.points, c.tets, VMO::parameters::iteration_callback([&](const VMO::Iteration_report& r) {
+                        ++calls;
+                        return r.iteration < 2;
+                      }).number_of_iterations(10));
+  CHECK(calls == 3);
+  CHECK(rc.code == CGAL::BOUND_REACHED);
+}
+
+static void test_bad_input_is_rejected()
+{
+  Lattice m = jittered_lattice(3, 0.2);
+  const auto start = m.points;
+  auto bad_index = m.tets;
+  bad_index[5][2] = int(m.points.size());
+  bool thrown = false;
+  try { VMO::optimize_tetrahedral_mesh(m.points, bad_index); } catch(const std::invalid_argument&) { thrown = true; }
+  CHECK(thrown);
+  auto inverted = m.tets;
+  std::swap(inverted[7][0], inverted[7][1]);
+  thrown = false;
+  try { VMO::optimize_tetrahedral_mesh(m.points, inverted); } catch(const std::invalid_argument&) { thrown = true; }
+  CHECK(thrown);
+  CHECK(m.points == start);
+  thrown = false;
+  try { VMO::optimize_tetrahedral_mesh(m.points, m.tets, VMO::parameters::mu(1.5)); } catch(const std::invalid_argument&) { thrown = true; }
+  CHECK(thrown);
+}
+
+static void test_threads_do_not_change_the_result()
+{
+#ifdef CGAL_LINKED_WITH_TBB
+  Lattice a = jittered_lattice(10, 0.45), b = a;
+  VMO::Optimization_result ra, rb;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    ra = VMO::optimize_tetrahedral_mesh(a.points, a.tets, VMO::parameters::mu(0.5).number_of_iterations(5));
+  }
+  {
+    tbb::global_control two(tbb::global_control::max_allowed_parallelism, 2);
+    rb = VMO::optimize_tetrahedral_mesh(b.points, b.tets, VMO::parameters::mu(0.5).number_of_iterations(5));
+  }
+  CHECK(a.points == b.points);
+  CHECK(ra.history.back().energy == rb.history.back().energy);
+#else
+  std::printf("TBB not linked: thread independence not tested\n");
+#endif
+}
+
+int main()
+{
+  test_regular_tetrahedron();
+  test_derivatives_against_finite_differences();
+  test_hessian_positive_definite();
+  test_max_step();
+  test_lattice_optimization();
+  test_laplacian_rule_keeps_validity();
+  test_constrained_vertices_stay();
+  test_parameter_orders();
+  test_bad_input_is_rejected();
+  test_threads_do_not_change_the_result();
+  return vmo_test::finish();
+}

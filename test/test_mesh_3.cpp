@@ -1,0 +1,221 @@
+// Tests on CGAL meshes: the quality measures against CGAL's own, the C3T3
+// front end on a raw Mesh_3 mesh of a real CGAL sample (validity of every
+// finite cell with CGAL's exact predicate, fixed vertices and connectivity
+// kept, worst angle raised), the worst-element guard on an already optimized
+// Mesh_3 mesh, and the array front end on random Delaunay tetrahedralizations.
+#include "mesh_generation.h"
+#include "test_support.h"
+
+#include <CGAL/Delaunay_triangulation_3.h>
+#include <CGAL/Mesh_3/min_dihedral_angle.h>
+#include <CGAL/Mesh_3/radius_ratio.h>
+#include <CGAL/Variational_mesh_optimization/optimize_tetrahedral_mesh.h>
+#include <CGAL/Variational_mesh_optimization/tetrahedral_mesh_quality.h>
+#include <CGAL/variational_optimize_mesh_3.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace VMO = CGAL::Variational_mesh_optimization;
+using K = vmo_tools::Kernel;
+using Point = K::Point_3;
+using vmo_tools::C3T3;
+
+static VMO::Point_array to_array(const Point& p) { return {p.x(), p.y(), p.z()}; }
+
+// Our per-tetrahedron measures agree with CGAL's on every cell of a mesh.
+static void test_quality_measures_match_cgal(const C3T3& c3t3)
+{
+  const auto& tr = c3t3.triangulation();
+  double worst_angle = 0, worst_min = 0, worst_rr = 0;
+  std::size_t n = 0;
+  static const int edges[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+  for(auto c = c3t3.cells_in_complex_begin(); c != c3t3.cells_in_complex_end(); ++c)
+  {
+    const auto t = tr.tetrahedron(c);
+    const auto a = VMO::dihedral_angles(to_array(t[0]), to_array(t[1]), to_array(t[2]), to_array(t[3]));
+    double our_min_sine_angle = 180;
+    for(int e = 0; e < 6; ++e)
+    {
+      int o[2], m = 0;
+      for(int v = 0; v < 4; ++v)
+        if(v != edges[e][0] && v != edges[e][1]) o[m++] = v;
+      const double cgal = std::abs(CGAL::approximate_dihedral_angle(t[edges[e][0]], t[edges[e][1]], t[o[0]], t[o[1]]));
+      worst_angle = (std::max)(worst_angle, std::abs(cgal - a[e]));
+      our_min_sine_angle = (std::min)(our_min_sine_angle, (std::min)(a[e], 180 - a[e]));
+    }
+    // CGAL's minimum_dihedral_angle is an asin: it folds angles over 90 degrees.
+    worst_min = (std::max)(worst_min, std::abs(double(CGAL::Mesh_3::minimum_dihedral_angle(t)) - our_min_sine_angle));
+    const double rr = VMO::radius_ratio(to_array(t[0]), to_array(t[1]), to_array(t[2]), to_array(t[3]));
+    worst_rr = (std::max)(worst_rr, std::abs(double(CGAL::Mesh_3::radius_ratio(t, K())) - rr));
+    ++n;
+  }
+  CHECK(n > 1000);
+  CHECK_MSG(worst_angle < 1e-6, "dihedral angles differ from CGAL's by up to %.3g degrees", worst_angle);
+  CHECK_MSG(worst_min < 1e-6, "minimum dihedral differs from CGAL's by up to %.3g degrees", worst_min);
+  CHECK_MSG(worst_rr < 1e-9, "radius ratio differs from CGAL's by up to %.3g", worst_rr);
+}
+
+struct Cell_record
+{
+  std::size_t invalid_finite_cells = 0;
+  double min_angle_movable = 180, max_angle_movable = 0;
+  double min_angle_all = 180, max_angle_all = 0;
+};
+
+static Cell_record inspect(const C3T3& c3t3)
+{
+  const auto& tr = c3t3.triangulation();
+  Cell_record r;
+  for(auto c = tr.finite_cells_begin(); c != tr.finite_cells_end(); ++c)
+  {
+    const auto t = tr.tetrahedron(c);
+    if(CGAL::orientation(t[0], t[1], t[2], t[3]) != CGAL::POSITIVE) ++r.invalid_finite_cells;
+    if(!c3t3.is_in_complex(c)) continue;
+    const auto a = VMO::dihedral_angles(to_array(t[0]), to_array(t[1]), to_array(t[2]), to_array(t[3]));
+    const double lo = *std::min_element(a.begin(), a.end()), hi = *std::max_element(a.begin(), a.end());
+    r.min_angle_all = (std::min)(r.min_angle_all, lo);
+    r.max_angle_all = (std::max)(r.max_angle_all, hi);
+    bool movable = false;
+    for(int k = 0; k < 4; ++k) movable = movable || c3t3.in_dimension(c->vertex(k)) == 3;
+    if(!movable) continue;
+    r.min_angle_movable = (std::min)(r.min_angle_movable, lo);
+    r.max_angle_movable = (std::max)(r.max_angle_movable, hi);
+  }
+  return r;
+}
+
+static void test_c3t3_front_end(C3T3& c3t3)
+{
+  auto& tr = c3t3.triangulation();
+  using Vertex_handle = C3T3::Vertex_handle;
+  std::map<Vertex_handle, Point> fixed_points;
+  for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v)
+    if(c3t3.in_dimension(v) < 3) fixed_points[v] = tr.point(v).point();
+  std::vector<std::array<Vertex_handle, 4>> cells;
+  for(auto c = tr.finite_cells_begin(); c != tr.finite_cells_end(); ++c)
+    cells.push_back({c->vertex(0), c->vertex(1), c->vertex(2), c->vertex(3)});
+
+  const Cell_record before = inspect(c3t3);
+  CHECK(before.invalid_finite_cells == 0);
+  std::vector<VMO::Iteration_report> history;
+  const auto code = CGAL::variational_optimize_mesh_3(
+    c3t3, VMO::parameters::iteration_callback([&](const VMO::Iteration_report& r) {
+            history.push_back(r);
+            return true;
+          }).number_of_iterations(10));
+  const Cell_record after = inspect(c3t3);
+  CHECK(code == CGAL::MAX_ITERATION_NUMBER_REACHED || code == CGAL::CONVERGENCE_REACHED);
+  CHECK_MSG(after.invalid_finite_cells == 0, "%zu finite cells lost their positive orientation",
+            after.invalid_finite_cells);
+  bool fixed_kept = true;
+  for(const auto& [v, p] : fixed_points)
+    if(tr.point(v).point() != p) fixed_kept = false;
+  CHECK(fixed_kept);
+  std::size_t i = 0;
+  bool same_cells = tr.number_of_finite_cells() == cells.size();
+  for(auto c = tr.finite_cells_begin(); same_cells && c != tr.finite_cells_end(); ++c, ++i)
+    for(int k = 0; k < 4; ++k) same_cells = same_cells && c->vertex(k) == cells[i][k];
+  CHECK(same_cells);
+  CHECK_MSG(after.min_angle_movable > before.min_angle_movable + 1.0,
+            "min dihedral over cells with a free vertex %.3f -> %.3f", before.min_angle_movable, after.min_angle_movable);
+  CHECK_MSG(after.max_angle_movable < before.max_angle_movable - 1.0,
+            "max dihedral over cells with a free vertex %.3f -> %.3f", before.max_angle_movable, after.max_angle_movable);
+  CHECK(after.min_angle_all >= before.min_angle_all);
+  CHECK(after.max_angle_all <= before.max_angle_all);
+  bool monotone = !history.empty();
+  for(std::size_t k = 1; k < history.size(); ++k)
+    monotone = monotone && history[k].min_angle >= history[k - 1].min_angle &&
+               history[k].max_angle <= history[k - 1].max_angle;
+  CHECK(monotone);
+  std::printf("raw Mesh_3: min dihedral over cells with a free vertex %.2f -> %.2f, max %.2f -> %.2f\n",
+              before.min_angle_movable, after.min_angle_movable, before.max_angle_movable, after.max_angle_movable);
+}
+
+// Mesh_3's full pipeline (perturb + exude) output is already good: the
+// guard must keep the worst angles from getting worse, for both energies.
+static void test_guard_on_optimized_mesh(const vmo_tools::Surface& surface, double size)
+{
+  for(double mu : {1.0, 0.5})
+  {
+    vmo_tools::Domain domain(surface);
+    namespace P = CGAL::parameters;
+#if CGAL_VERSION_MAJOR >= 6
+    vmo_tools::Criteria criteria(P::facet_angle(25).facet_size(size).facet_distance(size / 10).cell_radius_edge_ratio(3).cell_size(size));
+    C3T3 c3t3 = CGAL::make_mesh_3<C3T3>(domain, criteria);
+#else
+    vmo_tools::Criteria criteria(P::facet_angle = 25, P::facet_size = size, P::facet_distance = size / 10,
+                                 P::cell_radius_edge_ratio = 3, P::cell_size = size);
+    C3T3 c3t3 = CGAL::make_mesh_3<C3T3>(domain, criteria);
+#endif
+    const Cell_record before = inspect(c3t3);
+    CGAL::variational_optimize_mesh_3(c3t3, VMO::parameters::mu(mu).number_of_iterations(10));
+    const Cell_record after = inspect(c3t3);
+    CHECK(after.invalid_finite_cells == 0);
+    CHECK_MSG(after.min_angle_all >= before.min_angle_all && after.max_angle_all <= before.max_angle_all,
+              "mu %.1f: optimized Mesh_3 mesh: min %.3f -> %.3f, max %.3f -> %.3f", mu, before.min_angle_all,
+              after.min_angle_all, before.max_angle_all, after.max_angle_all);
+  }
+}
+
+// Delaunay tetrahedralizations of random points: the hull is the boundary.
+static void test_random_delaunay_meshes()
+{
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0, 1);
+  for(int trial = 0; trial < 4; ++trial)
+  {
+    CGAL::Delaunay_triangulation_3<K> dt;
+    for(int i = 0; i < 3000; ++i) dt.insert(Point(u(rng), u(rng), u(rng)));
+    std::map<CGAL::Delaunay_triangulation_3<K>::Vertex_handle, int> id;
+    std::vector<std::array<double, 3>> points;
+    for(auto v = dt.finite_vertices_begin(); v != dt.finite_vertices_end(); ++v)
+    {
+      id[v] = int(points.size());
+      points.push_back(to_array(v->point()));
+    }
+    std::vector<std::array<int, 4>> tets;
+    for(auto c = dt.finite_cells_begin(); c != dt.finite_cells_end(); ++c)
+      tets.push_back({id[c->vertex(0)], id[c->vertex(1)], id[c->vertex(2)], id[c->vertex(3)]});
+    const auto before = VMO::tetrahedral_mesh_quality(points, tets);
+    const bool newton = trial % 2 == 0;
+    if(newton)
+      VMO::optimize_tetrahedral_mesh(points, tets, VMO::parameters::mu(trial == 0 ? 1.0 : 0.5).number_of_iterations(10));
+    else // the step control alone, with a rule that would invert cells unchecked
+      VMO::optimize_tetrahedral_mesh(points, tets,
+                                     VMO::parameters::direction_rule(VMO::Direction_rule::LAPLACIAN)
+                                       .worst_element_guard(false)
+                                       .number_of_iterations(10));
+    const auto after = VMO::tetrahedral_mesh_quality(points, tets);
+    CHECK_MSG(after.inverted_or_flat == 0, "trial %d: %zu inverted tetrahedra", trial, after.inverted_or_flat);
+    if(newton)
+      CHECK_MSG(after.min_dihedral_angle >= before.min_dihedral_angle, "trial %d: min dihedral %.3f -> %.3f", trial,
+                before.min_dihedral_angle, after.min_dihedral_angle);
+  }
+}
+
+int main(int argc, char** argv)
+{
+  const std::string file = argc > 1 ? argv[1] : "hand.off";
+  vmo_tools::Surface surface;
+  try { surface = vmo_tools::read_closed_surface(file); }
+  catch(const std::exception& e)
+  {
+    std::printf("%s\n", e.what());
+    CHECK(false);
+    return vmo_test::finish();
+  }
+  const double size = vmo_tools::bounding_box_diagonal(surface) / 30;
+  C3T3 c3t3;
+  vmo_tools::make_raw_mesh_3(surface, size, c3t3);
+  std::printf("%s: raw Mesh_3 mesh with %zu cells\n", file.c_str(), std::size_t(c3t3.number_of_cells_in_complex()));
+  test_quality_measures_match_cgal(c3t3);
+  test_c3t3_front_end(c3t3);
+  test_guard_on_optimized_mesh(surface, size);
+  test_random_delaunay_meshes();
+  return vmo_test::finish();
+}

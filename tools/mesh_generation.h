@@ -1,0 +1,170 @@
+// Making raw input meshes from closed surfaces: CGAL Mesh_3 without its
+// optimizers, or TetGen's library. Shared by the vmo program, the tests and
+// the benchmarks, so they all start from the same meshes.
+#ifndef VMO_TOOLS_MESH_GENERATION_H
+#define VMO_TOOLS_MESH_GENERATION_H
+
+#include <CGAL/Variational_mesh_optimization/IO/c3t3_to_medit.h>
+#include <CGAL/Variational_mesh_optimization/IO/medit.h>
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/version.h>
+#if CGAL_VERSION_MAJOR >= 6
+#include <CGAL/IO/polygon_mesh_io.h>
+#else
+#include <CGAL/Polygon_mesh_processing/IO/polygon_mesh_io.h>
+#endif
+#include <CGAL/Mesh_complex_3_in_triangulation_3.h>
+#include <CGAL/Mesh_criteria_3.h>
+#include <CGAL/Mesh_triangulation_3.h>
+#include <CGAL/Polygon_mesh_processing/bbox.h>
+#include <CGAL/Polygon_mesh_processing/orientation.h>
+#include <CGAL/Polyhedral_mesh_domain_3.h>
+#include <CGAL/Surface_mesh.h>
+#include <CGAL/boost/graph/helpers.h>
+#include <CGAL/make_mesh_3.h>
+
+#ifdef VMO_WITH_TETGEN
+#define TETLIBRARY
+#include <tetgen.h>
+#endif
+
+#include <cmath>
+#include <string>
+
+namespace vmo_tools {
+
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Surface = CGAL::Surface_mesh<Kernel::Point_3>;
+using Domain = CGAL::Polyhedral_mesh_domain_3<Surface, Kernel>;
+using Tr = CGAL::Mesh_triangulation_3<Domain, CGAL::Default, CGAL::Sequential_tag>::type;
+using C3T3 = CGAL::Mesh_complex_3_in_triangulation_3<Tr>;
+using Criteria = CGAL::Mesh_criteria_3<Tr>;
+using CGAL::Variational_mesh_optimization::IO::File_error;
+using CGAL::Variational_mesh_optimization::IO::Medit_mesh;
+
+inline bool read_surface(const std::string& file, Surface& sm)
+{
+#if CGAL_VERSION_MAJOR >= 6
+  return CGAL::IO::read_polygon_mesh(file, sm);
+#else
+  return CGAL::Polygon_mesh_processing::IO::read_polygon_mesh(file, sm);
+#endif
+}
+
+/// Reads a closed triangle surface; throws File_error saying what is wrong.
+inline Surface read_closed_surface(const std::string& file)
+{
+  Surface sm;
+  if(!read_surface(file, sm) || sm.is_empty())
+    throw File_error(file + ": cannot read a surface mesh (OFF, OBJ, PLY, STL; missing, malformed or empty file)");
+  if(!CGAL::is_triangle_mesh(sm)) throw File_error(file + ": the surface has faces that are not triangles");
+  if(!CGAL::is_closed(sm)) throw File_error(file + ": the surface is not closed (it has border edges)");
+  return sm;
+}
+
+inline double bounding_box_diagonal(const Surface& sm)
+{
+  const CGAL::Bbox_3 b = CGAL::Polygon_mesh_processing::bbox(sm);
+  return std::sqrt(CGAL::square(b.xmax() - b.xmin()) + CGAL::square(b.ymax() - b.ymin()) +
+                   CGAL::square(b.zmax() - b.zmin()));
+}
+
+/// The default element size: a thirtieth of the bounding-box diagonal
+/// (about 10K tetrahedra on CGAL's hand sample).
+inline double default_size(const Surface& sm) { return bounding_box_diagonal(sm) / 30; }
+
+/// Mesh_3 with its refinement criteria only: no ODT, Lloyd, perturbation or
+/// exudation, so the result is the "raw" mesh optimizers start from.
+/// Mesh_3 is deterministic: the same surface and size give the same mesh.
+inline void make_raw_mesh_3(const Surface& sm, double size, C3T3& c3t3)
+{
+  Domain domain(sm);
+  namespace P = CGAL::parameters;
+#if CGAL_VERSION_MAJOR >= 6
+  Criteria criteria(P::facet_angle(25).facet_size(size).facet_distance(size / 10).cell_radius_edge_ratio(3).cell_size(size));
+  c3t3 = CGAL::make_mesh_3<C3T3>(domain, criteria, P::no_perturb().no_exude().no_odt().no_lloyd());
+#else
+  Criteria criteria(P::facet_angle = 25, P::facet_size = size, P::facet_distance = size / 10,
+                    P::cell_radius_edge_ratio = 3, P::cell_size = size);
+  c3t3 = CGAL::make_mesh_3<C3T3>(domain, criteria, P::no_perturb(), P::no_exude(), P::no_odt(), P::no_lloyd());
+#endif
+}
+
+inline Medit_mesh raw_mesh_3(const Surface& sm, double size)
+{
+  C3T3 c3t3;
+  make_raw_mesh_3(sm, size, c3t3);
+  return CGAL::Variational_mesh_optimization::IO::c3t3_to_medit(c3t3);
+}
+
+#ifdef VMO_WITH_TETGEN
+/// TetGen's quality mesh (radius-edge bound 1.4, volume bound from `size`).
+inline Medit_mesh tetgen_mesh(const Surface& sm, double size)
+{
+  tetgenio in, out;
+  in.firstnumber = 0;
+  in.numberofpoints = int(sm.number_of_vertices());
+  in.pointlist = new REAL[3 * in.numberofpoints];
+  std::vector<int> id(sm.number_of_vertices());
+  int i = 0;
+  for(auto v : sm.vertices())
+  {
+    id[v] = i;
+    const auto& p = sm.point(v);
+    in.pointlist[3 * i] = p.x();
+    in.pointlist[3 * i + 1] = p.y();
+    in.pointlist[3 * i + 2] = p.z();
+    ++i;
+  }
+  in.numberoffacets = int(sm.number_of_faces());
+  in.facetlist = new tetgenio::facet[in.numberoffacets];
+  in.facetmarkerlist = new int[in.numberoffacets];
+  int f = 0;
+  for(auto face : sm.faces())
+  {
+    tetgenio::facet& fc = in.facetlist[f];
+    fc.numberofpolygons = 1;
+    fc.polygonlist = new tetgenio::polygon[1];
+    fc.numberofholes = 0;
+    fc.holelist = nullptr;
+    tetgenio::polygon& poly = fc.polygonlist[0];
+    poly.numberofvertices = 3;
+    poly.vertexlist = new int[3];
+    int k = 0;
+    for(auto v : CGAL::vertices_around_face(sm.halfedge(face), sm)) poly.vertexlist[k++] = id[v];
+    in.facetmarkerlist[f] = 1;
+    ++f;
+  }
+  const double volume = size * size * size / (6 * std::sqrt(2.0));
+  std::string switches = "pq1.4a" + std::to_string(volume) + "QY";
+  std::vector<char> sw(switches.begin(), switches.end());
+  sw.push_back('\0');
+  try { tetrahedralize(sw.data(), &in, &out); }
+  catch(...) { throw File_error("TetGen failed on this surface (self-intersecting or not watertight?)"); }
+  Medit_mesh m;
+  for(int v = 0; v < out.numberofpoints; ++v)
+  {
+    m.vertices.push_back({out.pointlist[3 * v], out.pointlist[3 * v + 1], out.pointlist[3 * v + 2]});
+    m.vertex_references.push_back(0);
+  }
+  for(int t = 0; t < out.numberoftetrahedra; ++t)
+  {
+    std::array<int, 4> c;
+    for(int k = 0; k < 4; ++k) c[k] = out.tetrahedronlist[4 * t + k];
+    m.tetrahedra.push_back(c);
+    m.tetrahedron_references.push_back(1);
+  }
+  for(int t = 0; t < out.numberoftrifaces; ++t)
+  {
+    m.triangles.push_back({out.trifacelist[3 * t], out.trifacelist[3 * t + 1], out.trifacelist[3 * t + 2]});
+    m.triangle_references.push_back(out.trifacemarkerlist ? out.trifacemarkerlist[t] : 1);
+  }
+  m.sections = {{"Vertices", ""}, {"Triangles", ""}, {"Tetrahedra", ""}};
+  return m;
+}
+#endif
+
+} // namespace vmo_tools
+
+#endif

@@ -1,0 +1,515 @@
+// vmo: the command-line front end of the variational mesh optimizer.
+//   vmo optimize IN.mesh -o OUT.mesh [options]   improve a MEDIT tetrahedral mesh
+//   vmo quality IN.mesh [--json]                  print its quality measures
+//   vmo mesh SURFACE.off -o OUT.mesh [--size H] [--tetgen]   make a raw mesh to improve
+//   vmo demo [DIR]                                the main job on CGAL's hand sample
+#include "mesh_generation.h"
+
+#include <CGAL/Variational_mesh_optimization/IO/medit.h>
+#include <CGAL/Variational_mesh_optimization/optimize_tetrahedral_mesh.h>
+#include <CGAL/Variational_mesh_optimization/tetrahedral_mesh_quality.h>
+
+#ifdef CGAL_LINKED_WITH_TBB
+#include <tbb/global_control.h>
+#endif
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace VMO = CGAL::Variational_mesh_optimization;
+using VMO::IO::File_error;
+using VMO::IO::Medit_mesh;
+
+namespace {
+
+struct Usage_error : std::runtime_error
+{
+  using std::runtime_error::runtime_error;
+};
+
+const char* usage_text =
+  "usage:\n"
+  "  vmo optimize IN.mesh -o OUT.mesh [--conformal | --isometric | --mu M] [--iterations N]\n"
+  "               [--time-limit S] [--fixed-boundary] [--threads T] [--report REPORT.json]\n"
+  "  vmo quality IN.mesh [--json]\n"
+  "  vmo mesh SURFACE.off -o OUT.mesh [--size H] [--tetgen]\n"
+  "  vmo demo [DIR]\n"
+  "Meshes are ASCII MEDIT files. In this version every boundary vertex stays fixed\n"
+  "(--fixed-boundary is the only mode and may be given explicitly).\n";
+
+// ---------------------------------------------------------------- input
+
+struct Tetrahedral_input
+{
+  Medit_mesh mesh;
+  std::vector<std::array<int, 4>> tets; // positively oriented (CGAL's sense)
+  bool flipped = false;                 // the file's tetrahedra are all negatively oriented
+};
+
+// Accepts either orientation convention as long as it is consistent; a flat
+// tetrahedron, or one oriented against all the others, is an error.
+Tetrahedral_input read_tetrahedral_mesh(const std::string& file)
+{
+  Tetrahedral_input in;
+  in.mesh = VMO::IO::read_medit(file);
+  const Medit_mesh& m = in.mesh;
+  if(m.tetrahedra.empty()) throw File_error(file + ": the mesh has no tetrahedra");
+  std::vector<int> sign(m.tetrahedra.size());
+  std::size_t positive = 0, negative = 0;
+  using P = vmo_tools::Kernel::Point_3;
+  for(std::size_t t = 0; t < m.tetrahedra.size(); ++t)
+  {
+    const auto& c = m.tetrahedra[t];
+    P p[4];
+    for(int k = 0; k < 4; ++k) p[k] = P(m.vertices[c[k]][0], m.vertices[c[k]][1], m.vertices[c[k]][2]);
+    const CGAL::Orientation o = CGAL::orientation(p[0], p[1], p[2], p[3]);
+    if(o == CGAL::COPLANAR)
+      throw File_error(file + ":" + std::to_string(m.tetrahedron_lines[t]) + ": tetrahedron " + std::to_string(t + 1) +
+                       " is flat (its four vertices are coplanar)");
+    sign[t] = (o == CGAL::POSITIVE) ? 1 : -1;
+    (o == CGAL::POSITIVE ? positive : negative) += 1;
+  }
+  if(positive && negative)
+  {
+    const int minority = positive < negative ? 1 : -1;
+    for(std::size_t t = 0; t < sign.size(); ++t)
+      if(sign[t] == minority)
+        throw File_error(file + ":" + std::to_string(m.tetrahedron_lines[t]) + ": tetrahedron " + std::to_string(t + 1) +
+                         " is inverted (" + std::to_string(std::min(positive, negative)) + " of " +
+                         std::to_string(sign.size()) + " tetrahedra are oriented against the others)");
+  }
+  in.flipped = negative > 0;
+  in.tets = m.tetrahedra;
+  if(in.flipped)
+    for(auto& t : in.tets) std::swap(t[2], t[3]);
+  return in;
+}
+
+// Makes the tetrahedra of a generated mesh positively oriented.
+void orient_positively(Medit_mesh& m)
+{
+  using P = vmo_tools::Kernel::Point_3;
+  for(auto& c : m.tetrahedra)
+  {
+    P p[4];
+    for(int k = 0; k < 4; ++k) p[k] = P(m.vertices[c[k]][0], m.vertices[c[k]][1], m.vertices[c[k]][2]);
+    if(CGAL::orientation(p[0], p[1], p[2], p[3]) == CGAL::NEGATIVE) std::swap(c[2], c[3]);
+  }
+}
+
+// ---------------------------------------------------------------- output
+
+std::string json_quality(const VMO::Tetrahedral_mesh_quality& q)
+{
+  std::ostringstream o;
+  o.precision(10);
+  o << "{\"tetrahedra\": " << q.number_of_tetrahedra << ", \"min_dihedral_angle\": " << q.min_dihedral_angle
+    << ", \"max_dihedral_angle\": " << q.max_dihedral_angle
+    << ", \"tetrahedra_min_dihedral_below_10\": " << q.tetrahedra_with_min_angle_below_10
+    << ", \"tetrahedra_max_dihedral_above_170\": " << q.tetrahedra_with_max_angle_above_170
+    << ", \"min_radius_ratio\": " << q.min_radius_ratio << ", \"mean_radius_ratio\": " << q.mean_radius_ratio
+    << ", \"max_inverse_mean_ratio\": " << q.max_inverse_mean_ratio
+    << ", \"mean_inverse_mean_ratio\": " << q.mean_inverse_mean_ratio << ", \"volume_ratio\": " << q.volume_ratio
+    << ", \"inverted_or_flat\": " << q.inverted_or_flat << ", \"dihedral_histogram_10_degree_bins\": [";
+  for(std::size_t i = 0; i < q.dihedral_histogram.size(); ++i) o << (i ? ", " : "") << q.dihedral_histogram[i];
+  o << "]}";
+  return o.str();
+}
+
+void print_quality(std::ostream& out, const VMO::Tetrahedral_mesh_quality& q)
+{
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "tetrahedra          %zu\nmin dihedral angle  %.3f\nmax dihedral angle  %.3f\n"
+                "min dihedral < 10   %zu\nmax dihedral > 170  %zu\nmin radius ratio    %.4f\n",
+                q.number_of_tetrahedra, q.min_dihedral_angle, q.max_dihedral_angle,
+                q.tetrahedra_with_min_angle_below_10, q.tetrahedra_with_max_angle_above_170, q.min_radius_ratio);
+  out << line;
+  std::snprintf(line, sizeof line,
+                "mean radius ratio   %.4f\nmax inv. mean ratio %.4g\nmean inv. mean ratio %.4f\nvolume ratio        %.4g\n"
+                "inverted or flat    %zu\n",
+                q.mean_radius_ratio, q.max_inverse_mean_ratio, q.mean_inverse_mean_ratio, q.volume_ratio,
+                q.inverted_or_flat);
+  out << line << "dihedral histogram (10-degree bins):";
+  for(std::size_t c : q.dihedral_histogram) out << ' ' << c;
+  out << '\n';
+}
+
+void write_text_atomically(const std::string& file, const std::string& text)
+{
+  const std::string tmp = file + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp);
+    out << text;
+    out.flush();
+    if(!out)
+    {
+      std::remove(tmp.c_str());
+      throw File_error(file + ": cannot write");
+    }
+  }
+  if(std::rename(tmp.c_str(), file.c_str()) != 0)
+  {
+    std::remove(tmp.c_str());
+    throw File_error(file + ": cannot write");
+  }
+}
+
+const char* code_name(CGAL::Mesh_optimization_return_code c)
+{
+  switch(c)
+  {
+  case CGAL::BOUND_REACHED: return "BOUND_REACHED";
+  case CGAL::TIME_LIMIT_REACHED: return "TIME_LIMIT_REACHED";
+  case CGAL::CANT_IMPROVE_ANYMORE: return "CANT_IMPROVE_ANYMORE";
+  case CGAL::CONVERGENCE_REACHED: return "CONVERGENCE_REACHED";
+  case CGAL::MAX_ITERATION_NUMBER_REACHED: return "MAX_ITERATION_NUMBER_REACHED";
+  case CGAL::ALL_VERTICES_FROZEN: return "ALL_VERTICES_FROZEN";
+  default: return "MESH_OPTIMIZATION_UNKNOWN_ERROR";
+  }
+}
+
+// ---------------------------------------------------------------- optimize
+
+struct Optimize_options
+{
+  std::string input, output, report;
+  double mu = 1.0;
+  int iterations = 10;
+  double time_limit = 0;
+  int threads = 0;
+};
+
+struct Optimize_outcome
+{
+  VMO::Tetrahedral_mesh_quality before, after, before_movable, after_movable;
+  VMO::Optimization_result result;
+  double seconds = 0;
+};
+
+// Runs the optimizer on an oriented mesh in place; reports quality on all
+// tetrahedra and on those with a vertex that may move.
+Optimize_outcome optimize_in_place(Medit_mesh& mesh, const std::vector<std::array<int, 4>>& tets,
+                                   const Optimize_options& o, bool progress)
+{
+  Optimize_outcome r;
+  const std::vector<bool> boundary = VMO::boundary_vertices(mesh.vertices.size(), tets);
+  std::vector<char> movable(tets.size(), 0);
+  for(std::size_t t = 0; t < tets.size(); ++t)
+    for(int v : tets[t])
+      if(!boundary[v]) movable[t] = 1;
+  auto is_movable = [&](std::size_t t) { return movable[t] != 0; };
+  r.before = VMO::tetrahedral_mesh_quality(mesh.vertices, tets);
+  r.before_movable = VMO::tetrahedral_mesh_quality(mesh.vertices, tets, is_movable);
+  auto callback = [&](const VMO::Iteration_report& it) {
+    if(progress)
+    {
+      std::fprintf(stderr, "\riteration %d/%d  min %.2f  max %.2f  moved %zu  %.1fs   ", it.iteration, o.iterations,
+                   it.min_angle, it.max_angle, it.moved_vertices, it.seconds);
+      std::fflush(stderr);
+    }
+    return true;
+  };
+  const auto start = std::chrono::steady_clock::now();
+  r.result = VMO::optimize_tetrahedral_mesh(
+    mesh.vertices, tets,
+    VMO::parameters::mu(o.mu).iteration_callback(callback).number_of_iterations(o.iterations).maximum_running_time(
+      o.time_limit));
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if(progress) std::fprintf(stderr, "\n");
+  r.after = VMO::tetrahedral_mesh_quality(mesh.vertices, tets);
+  r.after_movable = VMO::tetrahedral_mesh_quality(mesh.vertices, tets, is_movable);
+  return r;
+}
+
+std::string json_report(const Optimize_options& o, const Optimize_outcome& r)
+{
+  std::ostringstream j;
+  j.precision(10);
+  j << "{\n  \"input\": \"" << o.input << "\",\n  \"output\": \"" << o.output << "\",\n  \"mu\": " << o.mu
+    << ",\n  \"iterations_requested\": " << o.iterations << ",\n  \"fixed_boundary\": true,\n  \"return_code\": \""
+    << code_name(r.result.code) << "\",\n  \"seconds\": " << r.seconds << ",\n  \"before\": " << json_quality(r.before)
+    << ",\n  \"after\": " << json_quality(r.after) << ",\n  \"before_movable\": " << json_quality(r.before_movable)
+    << ",\n  \"after_movable\": " << json_quality(r.after_movable) << ",\n  \"history\": [";
+  for(std::size_t i = 0; i < r.result.history.size(); ++i)
+  {
+    const auto& h = r.result.history[i];
+    j << (i ? ",\n    " : "\n    ") << "{\"iteration\": " << h.iteration << ", \"energy\": " << h.energy
+      << ", \"min_dihedral_angle\": " << h.min_angle << ", \"max_dihedral_angle\": " << h.max_angle
+      << ", \"moved_vertices\": " << h.moved_vertices << ", \"seconds\": " << h.seconds << "}";
+  }
+  j << "\n  ]\n}\n";
+  return j.str();
+}
+
+void check_output_path(const std::string& input, const std::string& output)
+{
+  if(output.empty()) throw Usage_error("missing -o OUT");
+  if(output == input || VMO::IO::same_file(input, output))
+    throw Usage_error("the output '" + output + "' would overwrite the input; choose another name");
+}
+
+double parse_number(const std::string& option, const std::string& value)
+{
+  char* end = nullptr;
+  const double v = std::strtod(value.c_str(), &end);
+  if(value.empty() || *end != '\0' || !std::isfinite(v))
+    throw Usage_error("option " + option + " expects a number, got '" + value + "'");
+  return v;
+}
+
+int parse_integer(const std::string& option, const std::string& value)
+{
+  char* end = nullptr;
+  const long v = std::strtol(value.c_str(), &end, 10);
+  if(value.empty() || *end != '\0' || v < 0 || v > 1000000000)
+    throw Usage_error("option " + option + " expects a non-negative integer, got '" + value + "'");
+  return int(v);
+}
+
+struct Arguments
+{
+  std::vector<std::string> a;
+  std::size_t i = 0;
+  bool more() const { return i < a.size(); }
+  std::string next() { return a[i++]; }
+  std::string value(const std::string& option)
+  {
+    if(!more()) throw Usage_error("option " + option + " needs a value");
+    return next();
+  }
+};
+
+int run_optimize(Arguments args)
+{
+  Optimize_options o;
+  bool mu_given = false;
+  while(args.more())
+  {
+    const std::string s = args.next();
+    if(s == "-o" || s == "--output") o.output = args.value(s);
+    else if(s == "--conformal") { o.mu = 1.0; mu_given = true; }
+    else if(s == "--isometric") { o.mu = 0.5; mu_given = true; }
+    else if(s == "--mu")
+    {
+      o.mu = parse_number(s, args.value(s));
+      if(o.mu < 0 || o.mu > 1) throw Usage_error("--mu must lie in [0, 1]");
+      mu_given = true;
+    }
+    else if(s == "--iterations") o.iterations = parse_integer(s, args.value(s));
+    else if(s == "--time-limit")
+    {
+      o.time_limit = parse_number(s, args.value(s));
+      if(o.time_limit < 0) throw Usage_error("--time-limit must not be negative");
+    }
+    else if(s == "--fixed-boundary") {}
+    else if(s == "--threads") o.threads = parse_integer(s, args.value(s));
+    else if(s == "--report") o.report = args.value(s);
+    else if(!s.empty() && s[0] == '-') throw Usage_error("unknown option '" + s + "'");
+    else if(o.input.empty()) o.input = s;
+    else throw Usage_error("unexpected argument '" + s + "'");
+  }
+  (void)mu_given;
+  if(o.input.empty()) throw Usage_error("missing input mesh");
+  check_output_path(o.input, o.output);
+  if(!o.report.empty() && (o.report == o.input || VMO::IO::same_file(o.input, o.report)))
+    throw Usage_error("the report '" + o.report + "' would overwrite the input");
+#ifdef CGAL_LINKED_WITH_TBB
+  std::unique_ptr<tbb::global_control> threads;
+  if(o.threads > 0)
+    threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, o.threads);
+#endif
+  Tetrahedral_input in = read_tetrahedral_mesh(o.input);
+  const Optimize_outcome r = optimize_in_place(in.mesh, in.tets, o, ::isatty(2));
+  VMO::IO::write_medit_atomically(o.output, in.mesh);
+  if(!o.report.empty()) write_text_atomically(o.report, json_report(o, r));
+  std::printf("%s: %zu tetrahedra, %d iterations (%s) in %.2f s\n", o.output.c_str(), in.tets.size(),
+              int(r.result.history.size()) - 1, code_name(r.result.code), r.seconds);
+  std::printf("min dihedral %.2f -> %.2f, max dihedral %.2f -> %.2f\n", r.before.min_dihedral_angle,
+              r.after.min_dihedral_angle, r.before.max_dihedral_angle, r.after.max_dihedral_angle);
+  return 0;
+}
+
+int run_quality(Arguments args)
+{
+  std::string input;
+  bool json = false;
+  while(args.more())
+  {
+    const std::string s = args.next();
+    if(s == "--json") json = true;
+    else if(!s.empty() && s[0] == '-') throw Usage_error("unknown option '" + s + "'");
+    else if(input.empty()) input = s;
+    else throw Usage_error("unexpected argument '" + s + "'");
+  }
+  if(input.empty()) throw Usage_error("missing input mesh");
+  const Tetrahedral_input in = read_tetrahedral_mesh(input);
+  const auto q = VMO::tetrahedral_mesh_quality(in.mesh.vertices, in.tets);
+  if(json) std::cout << json_quality(q) << "\n";
+  else print_quality(std::cout, q);
+  return 0;
+}
+
+Medit_mesh generate(const std::string& surface_file, double size, bool tetgen)
+{
+  const vmo_tools::Surface sm = vmo_tools::read_closed_surface(surface_file);
+  if(size <= 0) size = vmo_tools::default_size(sm);
+  Medit_mesh m;
+  if(tetgen)
+  {
+#ifdef VMO_WITH_TETGEN
+    m = vmo_tools::tetgen_mesh(sm, size);
+#else
+    throw Usage_error("this vmo was built without TetGen");
+#endif
+  }
+  else
+    m = vmo_tools::raw_mesh_3(sm, size);
+  if(m.tetrahedra.empty()) throw File_error(surface_file + ": meshing produced no tetrahedra (is the surface closed and consistently oriented?)");
+  orient_positively(m);
+  return m;
+}
+
+int run_mesh(Arguments args)
+{
+  std::string input, output;
+  double size = 0;
+  bool tetgen = false;
+  while(args.more())
+  {
+    const std::string s = args.next();
+    if(s == "-o" || s == "--output") output = args.value(s);
+    else if(s == "--size")
+    {
+      size = parse_number(s, args.value(s));
+      if(size <= 0) throw Usage_error("--size must be positive");
+    }
+    else if(s == "--tetgen") tetgen = true;
+    else if(!s.empty() && s[0] == '-') throw Usage_error("unknown option '" + s + "'");
+    else if(input.empty()) input = s;
+    else throw Usage_error("unexpected argument '" + s + "'");
+  }
+  if(input.empty()) throw Usage_error("missing input surface");
+  check_output_path(input, output);
+  const Medit_mesh m = generate(input, size, tetgen);
+  VMO::IO::write_medit_atomically(output, m);
+  std::printf("%s: %zu vertices, %zu tetrahedra, %zu boundary triangles\n", output.c_str(), m.vertices.size(),
+              m.tetrahedra.size(), m.triangles.size());
+  return 0;
+}
+
+bool file_exists(const std::string& f)
+{
+  struct stat st;
+  return ::stat(f.c_str(), &st) == 0;
+}
+
+// CGAL's hand sample: from the data folder found at build time, or unpacked
+// from Debian's libcgal-demo archive into the demo folder.
+std::string find_hand_sample(const std::string& dir)
+{
+  std::vector<std::string> candidates;
+  if(const char* env = std::getenv("VMO_DATA_DIR")) candidates.push_back(std::string(env) + "/meshes/hand.off");
+#ifdef VMO_DEFAULT_DATA_DIR
+  candidates.push_back(std::string(VMO_DEFAULT_DATA_DIR) + "/meshes/hand.off");
+#endif
+  candidates.push_back(dir + "/data/meshes/hand.off");
+  for(const auto& c : candidates)
+    if(file_exists(c)) return c;
+  const std::string archive = "/usr/share/doc/libcgal-dev/data.tar.gz";
+  if(file_exists(archive))
+  {
+    const std::string cmd = "tar -xzf " + archive + " -C '" + dir + "' data/meshes/hand.off";
+    if(std::system(cmd.c_str()) == 0 && file_exists(dir + "/data/meshes/hand.off")) return dir + "/data/meshes/hand.off";
+  }
+  throw File_error("hand.off: CGAL's sample data was not found; install Debian's libcgal-demo package "
+                   "(apt-get install libcgal-demo) or set VMO_DATA_DIR to a folder holding meshes/hand.off");
+}
+
+int run_demo(Arguments args)
+{
+  std::string dir = "vmo-demo";
+  if(args.more()) dir = args.next();
+  if(args.more()) throw Usage_error("unexpected argument '" + args.next() + "'");
+  if(!file_exists(dir) && ::mkdir(dir.c_str(), 0777) != 0) throw File_error(dir + ": cannot create the folder");
+  const std::string hand = find_hand_sample(dir);
+  std::printf("meshing %s with CGAL Mesh_3 (no optimizers)...\n", hand.c_str());
+  std::fflush(stdout);
+  Medit_mesh raw = generate(hand, 0, false);
+  const std::string raw_file = dir + "/hand-raw.mesh", out_file = dir + "/hand-optimized.mesh";
+  VMO::IO::write_medit_atomically(raw_file, raw);
+  Optimize_options o;
+  o.input = raw_file;
+  o.output = out_file;
+  o.report = dir + "/hand-report.json";
+  Medit_mesh optimized = raw;
+  std::printf("optimizing %zu tetrahedra (conformal, 10 iterations, fixed boundary)...\n", raw.tetrahedra.size());
+  std::fflush(stdout);
+  const Optimize_outcome r = optimize_in_place(optimized, optimized.tetrahedra, o, ::isatty(2));
+  VMO::IO::write_medit_atomically(out_file, optimized);
+  write_text_atomically(o.report, json_report(o, r));
+  std::printf("\n%-34s %12s %12s\n", "", "raw Mesh_3", "optimized");
+  auto row = [](const char* name, double a, double b, const char* fmt) {
+    char fa[32], fb[32];
+    std::snprintf(fa, sizeof fa, fmt, a);
+    std::snprintf(fb, sizeof fb, fmt, b);
+    std::printf("%-34s %12s %12s\n", name, fa, fb);
+  };
+  row("min dihedral (all tets)", r.before.min_dihedral_angle, r.after.min_dihedral_angle, "%.2f");
+  row("max dihedral (all tets)", r.before.max_dihedral_angle, r.after.max_dihedral_angle, "%.2f");
+  row("min dihedral (tets w/ free vertex)", r.before_movable.min_dihedral_angle, r.after_movable.min_dihedral_angle, "%.2f");
+  row("max dihedral (tets w/ free vertex)", r.before_movable.max_dihedral_angle, r.after_movable.max_dihedral_angle, "%.2f");
+  row("tets with min dihedral < 10", double(r.before.tetrahedra_with_min_angle_below_10),
+      double(r.after.tetrahedra_with_min_angle_below_10), "%.0f");
+  row("tets with max dihedral > 170", double(r.before.tetrahedra_with_max_angle_above_170),
+      double(r.after.tetrahedra_with_max_angle_above_170), "%.0f");
+  row("mean radius ratio", r.before.mean_radius_ratio, r.after.mean_radius_ratio, "%.4f");
+  row("mean inverse mean ratio", r.before.mean_inverse_mean_ratio, r.after.mean_inverse_mean_ratio, "%.4f");
+  std::printf("\n%s, %s and %s written; %.2f s\n", raw_file.c_str(), out_file.c_str(), o.report.c_str(), r.seconds);
+  return 0;
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+  Arguments args;
+  for(int i = 2; i < argc; ++i) args.a.push_back(argv[i]);
+  const std::string command = argc > 1 ? argv[1] : "";
+  try
+  {
+    if(command == "optimize") return run_optimize(args);
+    if(command == "quality") return run_quality(args);
+    if(command == "mesh") return run_mesh(args);
+    if(command == "demo") return run_demo(args);
+    if(command == "-h" || command == "--help" || command == "help") { std::cout << usage_text; return 0; }
+    std::cerr << "vmo: " << (command.empty() ? "missing command" : "unknown command '" + command + "'") << "\n"
+              << usage_text;
+    return 2;
+  }
+  catch(const Usage_error& e)
+  {
+    std::cerr << "vmo " << command << ": " << e.what() << "\n" << usage_text;
+    return 2;
+  }
+  catch(const File_error& e)
+  {
+    std::cerr << "vmo " << command << ": " << e.what() << "\n";
+    return 1;
+  }
+  catch(const std::exception& e)
+  {
+    std::cerr << "vmo " << command << ": error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -4,7 +4,12 @@
 // CGAL 5.5). The boundary is fixed for this optimizer and the Laplacian.
 //
 // usage: benchmark_tetrahedral [--smoke] [--data DIR] [--models hand,dragon,elephant]
-//                              [--sizes 10000,100000] [--iterations N] [--out FILE.md]
+//                              [--sizes 10000,100000] [--iterations N] [--speed-tets N]
+//                              [--out FILE.md]
+// --speed-tets N adds the speed section: the kernel alone (array front end)
+// on a raw Mesh_3 mesh of the hand with about N tetrahedra, on 1 and 2
+// threads, against the Laplacian rule with the same step control, all
+// measured in the same run.
 #include "mesh_generation.h"
 
 #include <CGAL/Variational_mesh_optimization/optimize_tetrahedral_mesh.h>
@@ -109,6 +114,7 @@ int main(int argc, char** argv)
   std::vector<std::string> models = {"hand", "dragon", "elephant"};
   std::vector<double> sizes = {10000, 100000};
   int iterations = 10;
+  double speed_tets = 0;
   auto split = [](const std::string& s) {
     std::vector<std::string> parts;
     std::stringstream ss(s);
@@ -129,9 +135,10 @@ int main(int argc, char** argv)
     else if(a == "--sizes") { sizes.clear(); for(auto& s : split(value())) sizes.push_back(std::stod(s)); }
     else if(a == "--iterations") iterations = std::stoi(value());
     else if(a == "--out") out = value();
+    else if(a == "--speed-tets") speed_tets = std::stod(value());
     else { std::fprintf(stderr, "unknown option %s\n", a.c_str()); return 2; }
   }
-  if(smoke) { models = {"hand"}; sizes = {3000}; iterations = 2; }
+  if(smoke) { models = {"hand"}; sizes = {3000}; iterations = 2; speed_tets = 3000; }
   const std::map<std::string, std::string> files = {
     {"hand", "hand.off"}, {"dragon", "ChineseDragon-10kv.off"}, {"elephant", "elephant.off"}, {"fandisk", "fandisk.off"}};
 
@@ -140,7 +147,7 @@ int main(int argc, char** argv)
   for(const auto& model : models)
   {
     vmo_tools::Surface surface;
-    try { surface = vmo_tools::read_closed_surface(data + "/meshes/" + files.at(model)); }
+    try { surface = vmo_tools::read_closed_surface(data + "/meshes/" + files.at(model), /*close_holes=*/true); }
     catch(const std::exception& e) { std::fprintf(stderr, "%s\n", e.what()); return 1; }
     for(double target : sizes)
     {
@@ -218,10 +225,65 @@ int main(int argc, char** argv)
     }
   }
 
+  // ---------------------------------------------------------------- speed
+  std::ostringstream speed;
+  if(speed_tets > 0)
+  {
+    const vmo_tools::Surface surface = vmo_tools::read_closed_surface(data + "/meshes/hand.off");
+    double size = vmo_tools::bounding_box_diagonal(surface) / 20;
+    VMO::IO::Medit_mesh raw;
+    for(int step = 0; step < 4; ++step)
+    {
+      raw = vmo_tools::raw_mesh_3(surface, size);
+      if(std::abs(double(raw.tetrahedra.size()) - speed_tets) < 0.1 * speed_tets) break;
+      size *= std::cbrt(double(raw.tetrahedra.size()) / speed_tets);
+    }
+    struct Timing { std::string name; double kernel = 0, total = 0; std::size_t memory = 0; };
+    std::vector<Timing> timings;
+    auto time_run = [&](const std::string& name, int threads, auto params) {
+      auto points = raw.vertices;
+#ifdef CGAL_LINKED_WITH_TBB
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+#endif
+      const double t0 = now();
+      const VMO::Optimization_result r = VMO::optimize_tetrahedral_mesh(points, raw.tetrahedra, params);
+      Timing t;
+      t.name = name;
+      t.total = now() - t0;
+      t.kernel = r.history.back().seconds - r.history.front().seconds;
+      t.memory = r.working_memory_bytes;
+      timings.push_back(t);
+      std::fprintf(stderr, "%s: kernel %.3f s, total %.3f s\n", name.c_str(), t.kernel, t.total);
+    };
+    auto newton = VMO::parameters::mu(1.0).convergence_tolerance(0.0).number_of_iterations(iterations);
+    auto laplacian = VMO::parameters::direction_rule(VMO::Direction_rule::LAPLACIAN)
+                       .worst_element_guard(false)
+                       .convergence_tolerance(0.0)
+                       .number_of_iterations(iterations);
+    time_run("VMO conformal, 1 thread", 1, newton);
+    time_run("VMO conformal, 2 threads", 2, newton);
+    time_run("Laplacian, same step control, 2 threads", 2, laplacian);
+    const double mtets = raw.tetrahedra.size() / 1e6;
+    char line[512];
+    std::snprintf(line, sizeof line, "Speed on a raw Mesh_3 mesh of the hand: %zu vertices, %zu tetrahedra, %d iterations.\n\n",
+                  raw.vertices.size(), raw.tetrahedra.size(), iterations);
+    speed << line << "| run | kernel seconds | s / iteration / M tets | with extraction, seconds | working memory, bytes / vertex |\n|---|---|---|---|---|\n";
+    for(const auto& t : timings)
+    {
+      std::snprintf(line, sizeof line, "| %s | %.3f | %.4f | %.3f | %.0f |\n", t.name.c_str(), t.kernel,
+                    t.kernel / iterations / mtets, t.total, double(t.memory) / raw.vertices.size());
+      speed << line;
+    }
+    std::snprintf(line, sizeof line, "\nSpeed-up from 1 to 2 threads: %.2fx. VMO / Laplacian time per iteration (2 threads): %.2f.\n",
+                  timings[0].kernel / timings[1].kernel, timings[1].kernel / timings[2].kernel);
+    speed << line;
+  }
+
   std::ostringstream table;
   table << "| mesh | method | tets | min / max dihedral (all) | min / max dihedral (tets with a free vertex) "
            "| tets < 10° / > 170° | seconds | s / iteration / M tets |\n|---|---|---|---|---|---|---|---|\n";
   for(const auto& r : rows) table << format_row(r) << "\n";
+  if(speed_tets > 0) table << "\n" << speed.str();
   std::printf("%s", table.str().c_str());
   if(!out.empty())
   {

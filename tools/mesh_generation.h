@@ -18,7 +18,9 @@
 #include <CGAL/Mesh_criteria_3.h>
 #include <CGAL/Mesh_triangulation_3.h>
 #include <CGAL/Polygon_mesh_processing/bbox.h>
+#include <CGAL/Polygon_mesh_processing/border.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
+#include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
 #include <CGAL/Polyhedral_mesh_domain_3.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/boost/graph/helpers.h>
@@ -52,14 +54,31 @@ inline bool read_surface(const std::string& file, Surface& sm)
 #endif
 }
 
+/// Closes every hole of `sm` with a triangulated patch; returns how many.
+inline std::size_t fill_holes(Surface& sm)
+{
+  std::vector<Surface::Halfedge_index> borders;
+  CGAL::Polygon_mesh_processing::extract_boundary_cycles(sm, std::back_inserter(borders));
+  for(auto h : borders)
+  {
+    std::vector<Surface::Face_index> patch;
+    CGAL::Polygon_mesh_processing::triangulate_hole(sm, h, std::back_inserter(patch));
+  }
+  return borders.size();
+}
+
 /// Reads a closed triangle surface; throws File_error saying what is wrong.
-inline Surface read_closed_surface(const std::string& file)
+/// With `close_holes`, holes are filled first (CGAL's ChineseDragon-10kv.off
+/// has two small ones).
+inline Surface read_closed_surface(const std::string& file, bool close_holes = false)
 {
   Surface sm;
   if(!read_surface(file, sm) || sm.is_empty())
     throw File_error(file + ": cannot read a surface mesh (OFF, OBJ, PLY, STL; missing, malformed or empty file)");
   if(!CGAL::is_triangle_mesh(sm)) throw File_error(file + ": the surface has faces that are not triangles");
-  if(!CGAL::is_closed(sm)) throw File_error(file + ": the surface is not closed (it has border edges)");
+  if(close_holes) fill_holes(sm);
+  if(!CGAL::is_closed(sm))
+    throw File_error(file + ": the surface is not closed (it has border edges; vmo mesh --fill-holes closes them)");
   return sm;
 }
 

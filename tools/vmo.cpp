@@ -42,7 +42,7 @@ const char* usage_text =
   "  vmo optimize IN.mesh -o OUT.mesh [--conformal | --isometric | --mu M] [--iterations N]\n"
   "               [--time-limit S] [--fixed-boundary] [--threads T] [--report REPORT.json]\n"
   "  vmo quality IN.mesh [--json]\n"
-  "  vmo mesh SURFACE.off -o OUT.mesh [--size H] [--tetgen]\n"
+  "  vmo mesh SURFACE.off -o OUT.mesh [--size H] [--tetgen] [--fill-holes]\n"
   "  vmo demo [DIR]\n"
   "Meshes are ASCII MEDIT files. In this version every boundary vertex stays fixed\n"
   "(--fixed-boundary is the only mode and may be given explicitly).\n";
@@ -360,9 +360,9 @@ int run_quality(Arguments args)
   return 0;
 }
 
-Medit_mesh generate(const std::string& surface_file, double size, bool tetgen)
+Medit_mesh generate(const std::string& surface_file, double size, bool tetgen, bool fill_holes = false)
 {
-  const vmo_tools::Surface sm = vmo_tools::read_closed_surface(surface_file);
+  const vmo_tools::Surface sm = vmo_tools::read_closed_surface(surface_file, fill_holes);
   if(size <= 0) size = vmo_tools::default_size(sm);
   Medit_mesh m;
   if(tetgen)
@@ -384,11 +384,12 @@ int run_mesh(Arguments args)
 {
   std::string input, output;
   double size = 0;
-  bool tetgen = false;
+  bool tetgen = false, fill_holes = false;
   while(args.more())
   {
     const std::string s = args.next();
     if(s == "-o" || s == "--output") output = args.value(s);
+    else if(s == "--fill-holes") fill_holes = true;
     else if(s == "--size")
     {
       size = parse_number(s, args.value(s));
@@ -401,7 +402,7 @@ int run_mesh(Arguments args)
   }
   if(input.empty()) throw Usage_error("missing input surface");
   check_output_path(input, output);
-  const Medit_mesh m = generate(input, size, tetgen);
+  const Medit_mesh m = generate(input, size, tetgen, fill_holes);
   VMO::IO::write_medit_atomically(output, m);
   std::printf("%s: %zu vertices, %zu tetrahedra, %zu boundary triangles\n", output.c_str(), m.vertices.size(),
               m.tetrahedra.size(), m.triangles.size());

@@ -3,6 +3,7 @@
 #ifndef CGAL_VARIATIONAL_OPTIMIZE_MESH_3_H
 #define CGAL_VARIATIONAL_OPTIMIZE_MESH_3_H
 
+#include <CGAL/Variational_mesh_optimization/internal/compact_mesh.h>
 #include <CGAL/Variational_mesh_optimization/internal/optimizer_kernel.h>
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedron_element.h>
 #include <CGAL/Variational_mesh_optimization/parameters.h>
@@ -92,7 +93,11 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
   }
   for(Vertex_handle v : hull) motion[index.at(v)] = 0;
 
-  Kernel kernel(x, elements, number_of_energy_elements, motion);
+  VMO::internal::Compact_mesh<4> mesh =
+    VMO::internal::make_compact_mesh<4>(x, elements, number_of_energy_elements, motion);
+  std::vector<Vec3>().swap(x);
+  std::vector<Kernel::Element_vertices>().swap(elements);
+  Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion);
   const VMO::Optimization_result result = kernel.run(options);
 
   auto weight = tr.geom_traits().compute_weight_3_object();
@@ -102,7 +107,8 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
   {
     if(motion[i] == 0) continue;
     const Vertex_handle v = handles[i];
-    v->set_point(make_weighted(Bare_point(x[i][0], x[i][1], x[i][2]), weight(tr.point(v))));
+    const Vec3& p = mesh.points[mesh.position_of[i]];
+    v->set_point(make_weighted(Bare_point(p[0], p[1], p[2]), weight(tr.point(v))));
   }
   return result.code;
 }

@@ -2,6 +2,7 @@
 #ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_OPTIMIZE_TETRAHEDRAL_MESH_H
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_OPTIMIZE_TETRAHEDRAL_MESH_H
 
+#include <CGAL/Variational_mesh_optimization/internal/compact_mesh.h>
 #include <CGAL/Variational_mesh_optimization/internal/optimizer_kernel.h>
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedron_element.h>
 #include <CGAL/Variational_mesh_optimization/parameters.h>
@@ -100,10 +101,13 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
   for(std::size_t v = 0; v < n; ++v)
     if(on_boundary[v] || get(constrained, v)) motion[v] = 0;
 
-  Kernel kernel(x, elements, elements.size(), motion);
+  internal::Compact_mesh<4> mesh = internal::make_compact_mesh<4>(x, elements, elements.size(), motion);
+  std::vector<Vec3>().swap(x);
+  std::vector<Kernel::Element_vertices>().swap(elements);
+  Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion);
   Optimization_result result = kernel.run(options);
   for(std::size_t i = 0; i < n; ++i)
-    for(int c = 0; c < 3; ++c) points[i][c] = x[i][c];
+    for(int c = 0; c < 3; ++c) points[i][c] = mesh.points[mesh.position_of[i]][c];
   return result;
 }
 

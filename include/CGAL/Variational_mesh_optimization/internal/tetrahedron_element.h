@@ -12,11 +12,31 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 namespace CGAL {
 namespace Variational_mesh_optimization {
 namespace internal {
+
+// Cube root of x > 0, to full double precision, about three times faster
+// than std::cbrt: a bit-level first guess (a few percent off) and two
+// Halley steps (cubic convergence). The kernel takes one per element and vertex.
+inline double positive_cbrt(double x)
+{
+  std::uint64_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  bits = bits / 3 + 0x2A9F7893782DA1CEULL;
+  double y;
+  std::memcpy(&y, &bits, sizeof y);
+  for(int i = 0; i < 2; ++i)
+  {
+    const double y3 = y * y * y;
+    y *= (y3 + 2 * x) / (2 * y3 + x);
+  }
+  return y;
+}
 
 struct Tetrahedron_element
 {
@@ -43,46 +63,66 @@ struct Tetrahedron_element
   }
 
   // E = mu * S / V^(2/3) + (1 - mu) * (V/nu + nu/V); +infinity when V <= 0.
-  static double energy(const Vec3* x, double mu, double nu)
+  // `inv_V23` is shape_scale(x), when the caller has it.
+  static double energy(const Vec3* x, double mu, double nu, double inv_V23)
   {
     const double V = signed_measure(x);
     if(!(V > 0)) return std::numeric_limits<double>::infinity();
     double e = 0;
-    if(mu > 0) { const double c = std::cbrt(V); e += mu * sum_of_squared_edges(x) / (c * c); }
+    if(mu > 0) e += mu * sum_of_squared_edges(x) * inv_V23;
     if(mu < 1) e += (1 - mu) * (V / nu + nu / V);
     return e;
   }
+  static double energy(const Vec3* x, double mu, double nu)
+  {
+    const double V = signed_measure(x);
+    if(!(V > 0)) return std::numeric_limits<double>::infinity();
+    const double c = positive_cbrt(V);
+    return energy(x, mu, nu, 1.0 / (c * c));
+  }
+
+  // 1 / V^(2/3), the scale of the angle energy; the kernel computes it once
+  // per element and iteration and hands it to add_vertex_derivatives.
+  static double shape_scale(const Vec3* x)
+  {
+    const double c = positive_cbrt(signed_measure(x));
+    return 1.0 / (c * c);
+  }
 
   // Adds the gradient and the exact Hessian of energy() with respect to local
-  // vertex k to g and H. Requires V > 0.
-  static void add_vertex_derivatives(const Vec3* x, int k, double mu, double nu, Vec3& g, Sym3& H)
+  // vertex k to g and H. Requires V > 0. `inv_V23` is shape_scale(x).
+  static void add_vertex_derivatives(const Vec3* x, int k, double mu, double nu, double inv_V23, Vec3& g, Sym3& H)
   {
     const int* p = relabel(k);
     const Vec3& x0 = x[p[0]];
     const Vec3 l1 = x[p[1]] - x0, l2 = x[p[2]] - x0, l3 = x[p[3]] - x0;
     const Vec3 n0 = cross(l3 - l1, l2 - l1); // = grad_{x0} V
     const double V = det(l1, l2, l3);
+    const double inv_V = 1.0 / V;
     if(mu > 0)
     {
       const double S = squared_length(l1) + squared_length(l2) + squared_length(l3) +
                        squared_length(l2 - l1) + squared_length(l3 - l1) + squared_length(l3 - l2);
-      const double c = std::cbrt(V), V23 = c * c;
-      const double E = S / V23;
+      const double E = S * inv_V23;
       const Vec3 sum_l = l1 + l2 + l3;
-      const Vec3 gt = (-2.0 / V23) * sum_l + (-2.0 * E / (3.0 * V)) * n0;
+      const Vec3 gt = (-2.0 * inv_V23) * sum_l + (-2.0 * E * inv_V / 3.0) * n0;
       g += mu * gt;
       // (6/V^(2/3)) I - (2/(3V)) (g n0^T + n0 g^T) + (2/(9 V^2)) E n0 n0^T
       // (DESIGN.md: the paper's minus sign before the last term is a misprint).
-      add_scaled_identity(H, mu * 6.0 / V23);
-      add_symmetric_outer(H, -mu * 2.0 / (3.0 * V), gt, n0);
-      add_outer(H, mu * 2.0 * E / (9.0 * V * V), n0);
+      add_scaled_identity(H, mu * 6.0 * inv_V23);
+      add_symmetric_outer(H, -mu * 2.0 * inv_V / 3.0, gt, n0);
+      add_outer(H, mu * 2.0 * E * inv_V * inv_V / 9.0, n0);
     }
     if(mu < 1)
     {
       const double w = 1 - mu;
-      g += (w * (V * V - nu * nu) / (nu * V * V)) * n0;
-      add_outer(H, w * 2.0 * nu / (V * V * V), n0);
+      g += (w * (1.0 / nu - nu * inv_V * inv_V)) * n0;
+      add_outer(H, w * 2.0 * nu * inv_V * inv_V * inv_V, n0);
     }
+  }
+  static void add_vertex_derivatives(const Vec3* x, int k, double mu, double nu, Vec3& g, Sym3& H)
+  {
+    add_vertex_derivatives(x, k, mu, nu, shape_scale(x), g, H);
   }
 
   // Largest t in (0, 1] such that V(x + s d) > keep * V(x) for all s in [0, t].
@@ -165,6 +205,28 @@ struct Tetrahedron_element
     cos_of_max_angle = lo;
   }
 
+  // True if some dihedral angle has a cosine above `cos_of_min_bound` (an
+  // angle below the bound) or below `cos_of_max_bound` (an angle above it).
+  // Compares squares, so it needs no square root or division.
+  static bool violates_angle_bounds(const Vec3* x, double cos_of_min_bound, double cos_of_max_bound)
+  {
+    Vec3 N[4];
+    face_normals(x, N);
+    double nn[4];
+    for(int k = 0; k < 4; ++k) nn[k] = squared_length(N[k]);
+    const double b1 = cos_of_min_bound * std::abs(cos_of_min_bound);
+    const double b2 = cos_of_max_bound * std::abs(cos_of_max_bound);
+    for(int i = 0; i < 4; ++i)
+      for(int j = i + 1; j < 4; ++j)
+      {
+        // c = a / sqrt(m); c |c| = a |a| / m is monotone in c.
+        const double a = -dot(N[i], N[j]), m = nn[i] * nn[j];
+        const double signed_square = a * std::abs(a);
+        if(signed_square > b1 * m || signed_square < b2 * m) return true;
+      }
+    return false;
+  }
+
   // CGAL's exact orientation predicate: the final word on validity.
   static bool is_positive_exact(const Vec3* x)
   {
@@ -178,7 +240,7 @@ struct Tetrahedron_element
   {
     const double L2 = (std::max)({squared_length(x[1] - x[0]), squared_length(x[2] - x[0]),
                                   squared_length(x[3] - x[0])});
-    return V <= 1e-10 * L2 * std::sqrt(L2);
+    return V * V <= 1e-20 * L2 * L2 * L2;
   }
 };
 

@@ -196,6 +196,13 @@ int main(int argc, char** argv)
                                                .convergence_tolerance(0.0)
                                                .number_of_iterations(iterations));
       });
+      // Close to a "smart" Laplacian: moves that would worsen the worst
+      // element are cut back by the same guard.
+      run("Laplacian, same step control + guard", iterations, [&](C3T3& c) {
+        CGAL::variational_optimize_mesh_3(c, VMO::parameters::direction_rule(VMO::Direction_rule::LAPLACIAN)
+                                               .convergence_tolerance(0.0)
+                                               .number_of_iterations(iterations));
+      });
       namespace P = CGAL::parameters;
 #if CGAL_VERSION_MAJOR >= 6
       run("CGAL odt_optimize_mesh_3", iterations, [&](C3T3& c) {

@@ -115,6 +115,56 @@ static void test_derivatives_against_finite_differences()
   CHECK_MSG(worst_hessian < 1e-5, "worst relative Hessian error %.3g over %d samples", worst_hessian, samples);
 }
 
+// The optimized element energy (e / e_ideal)^p and its derivatives, for the
+// exponents the code uses (1 is the paper's energy, 2 the default).
+static void test_powered_derivatives_against_finite_differences()
+{
+  const double exponents[] = {1.0, 2.0, 3.5};
+  double worst_gradient = 0, worst_hessian = 0, worst_value = 0;
+  for(int trial = 0; trial < 1500; ++trial)
+  {
+    Vec3 x[4];
+    random_tetrahedron(x);
+    const double mu = uniform(0, 1), p = exponents[trial % 3];
+    const double nu = Tetrahedron_element::signed_measure(x) * uniform(0.3, 3.0);
+    auto f = [&](const Vec3* y) { return Tetrahedron_element::powered_energy(y, mu, nu, p, Tetrahedron_element::shape_scale(y)); };
+    const double direct = std::pow(Tetrahedron_element::energy(x, mu, nu) / Tetrahedron_element::ideal_energy(mu), p);
+    worst_value = (std::max)(worst_value, std::abs(f(x) - direct) / direct);
+    const int k = trial % 4;
+    Vec3 g{0, 0, 0};
+    Sym3 H{};
+    Tetrahedron_element::add_powered_vertex_derivatives(x, k, mu, nu, p, Tetrahedron_element::shape_scale(x), g, H);
+    const double h = 1e-5 * std::cbrt(Tetrahedron_element::signed_measure(x));
+    Vec3 fd_g;
+    double fd_h[3][3];
+    for(int c = 0; c < 3; ++c)
+    {
+      Vec3 xp[4] = {x[0], x[1], x[2], x[3]}, xm[4] = {x[0], x[1], x[2], x[3]};
+      xp[k][c] += h;
+      xm[k][c] -= h;
+      fd_g[c] = (f(xp) - f(xm)) / (2 * h);
+      Vec3 gp{0, 0, 0}, gm{0, 0, 0};
+      Sym3 dummy{};
+      Tetrahedron_element::add_powered_vertex_derivatives(xp, k, mu, nu, p, Tetrahedron_element::shape_scale(xp), gp, dummy);
+      Tetrahedron_element::add_powered_vertex_derivatives(xm, k, mu, nu, p, Tetrahedron_element::shape_scale(xm), gm, dummy);
+      for(int r = 0; r < 3; ++r) fd_h[r][c] = (gp[r] - gm[r]) / (2 * h);
+    }
+    worst_gradient = (std::max)(worst_gradient, std::sqrt(squared_length(fd_g - g)) / (std::sqrt(squared_length(g)) + 1e-8));
+    const double full[3][3] = {{H[0], H[3], H[4]}, {H[3], H[1], H[5]}, {H[4], H[5], H[2]}};
+    double err = 0, norm = 0;
+    for(int r = 0; r < 3; ++r)
+      for(int c = 0; c < 3; ++c)
+      {
+        err += (full[r][c] - fd_h[r][c]) * (full[r][c] - fd_h[r][c]);
+        norm += full[r][c] * full[r][c];
+      }
+    worst_hessian = (std::max)(worst_hessian, std::sqrt(err / norm));
+  }
+  CHECK_MSG(worst_value < 1e-12, "powered energy off by %.3g", worst_value);
+  CHECK_MSG(worst_gradient < 1e-5, "worst relative powered gradient error %.3g", worst_gradient);
+  CHECK_MSG(worst_hessian < 1e-5, "worst relative powered Hessian error %.3g", worst_hessian);
+}
+
 // DESIGN.md: with the corrected sign the Hessian is positive definite for
 // every positively oriented tetrahedron, for every mu in [0, 1].
 static void test_hessian_positive_definite()
@@ -174,6 +224,17 @@ static void test_max_step()
   CHECK_MSG(violations == 0, "%d steps lose too much volume", violations);
   CHECK_MSG(not_tight == 0, "%d step bounds are not tight", not_tight);
   CHECK(limited > 100); // the sample exercises the bound
+}
+
+static void test_positive_cbrt()
+{
+  double worst = 0;
+  for(int i = 0; i < 100000; ++i)
+  {
+    const double x = std::pow(10.0, uniform(-200, 200));
+    worst = (std::max)(worst, std::abs(VMO::internal::positive_cbrt(x) - std::cbrt(x)) / std::cbrt(x));
+  }
+  CHECK_MSG(worst < 1e-14, "positive_cbrt relative error %.3g", worst);
 }
 
 // A lattice of n^3 cubes, each split into six tetrahedra around a diagonal,
@@ -372,8 +433,10 @@ int main()
 {
   test_regular_tetrahedron();
   test_derivatives_against_finite_differences();
+  test_powered_derivatives_against_finite_differences();
   test_hessian_positive_definite();
   test_max_step();
+  test_positive_cbrt();
   test_lattice_optimization();
   test_laplacian_rule_keeps_validity();
   test_constrained_vertices_stay();

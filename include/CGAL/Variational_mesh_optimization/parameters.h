@@ -29,12 +29,13 @@ enum convergence_tolerance_t { convergence_tolerance };
 enum worst_element_guard_t { worst_element_guard };
 enum iteration_callback_t { iteration_callback };
 enum direction_rule_t { direction_rule };
+enum energy_exponent_t { energy_exponent };
 } // namespace internal_np
 
 namespace parameters {
 
 #define CGAL_VMO_PACKAGE_PARAMETERS(X) X(mu) X(convergence_tolerance) X(worst_element_guard) \
-  X(iteration_callback) X(direction_rule)
+  X(iteration_callback) X(direction_rule) X(energy_exponent)
 
 /// A CGAL named-parameter pack that also chains the package's parameters.
 /// It is a `CGAL::Named_function_parameters`, so CGAL's lookup functions and
@@ -76,6 +77,7 @@ struct Package_parameters : CGAL::Named_function_parameters<T, Tag, Base>
 // worst_element_guard: never lower the worst angle of the movable elements (default true).
 // iteration_callback: a callable `bool(const Iteration_report&)`; returning false stops the run.
 // direction_rule: `Direction_rule::NEWTON` (default) or `Direction_rule::LAPLACIAN` (a baseline).
+// energy_exponent: p >= 1; each element contributes (e / e_ideal)^p (default 2; 1 is the paper's sum).
 CGAL_VMO_PACKAGE_PARAMETERS(CGAL_VMO_FREE_FUNCTION)
 #undef CGAL_VMO_FREE_FUNCTION
 
@@ -95,6 +97,7 @@ Kernel_options kernel_options_from(const NamedParameters& np)
   o.time_limit = choose_parameter(get_parameter(np, CGAL::internal_np::maximum_running_time), 0.0);
   o.convergence = choose_parameter(get_parameter(np, internal_np::convergence_tolerance), 1e-4);
   o.worst_element_guard = choose_parameter(get_parameter(np, internal_np::worst_element_guard), true);
+  o.exponent = choose_parameter(get_parameter(np, internal_np::energy_exponent), 2.0);
   o.direction = choose_parameter(get_parameter(np, internal_np::direction_rule), Direction_rule::NEWTON);
   o.callback = choose_parameter(get_parameter(np, internal_np::iteration_callback),
                                 std::function<bool(const Iteration_report&)>());
@@ -109,6 +112,7 @@ Kernel_options kernel_options_from(const NamedParameters& np)
     };
   }
   if(!(o.mu >= 0 && o.mu <= 1)) throw std::invalid_argument("mu must lie in [0, 1]");
+  if(!(o.exponent >= 1 && o.exponent <= 16)) throw std::invalid_argument("energy_exponent must lie in [1, 16]");
   if(o.max_iterations < 0) throw std::invalid_argument("number_of_iterations must not be negative");
   return o;
 }

@@ -32,7 +32,7 @@ namespace Variational_mesh_optimization {
 struct Iteration_report
 {
   int iteration = 0;
-  double energy = 0;               ///< sum of element energies
+  double energy = 0;               ///< sum over elements of (e / e_ideal)^exponent
   /// Degrees, over the elements that have a movable vertex: dihedral angles
   /// of tetrahedra, or angles of triangles.
   double min_angle = 0;
@@ -62,6 +62,12 @@ namespace internal {
 struct Kernel_options
 {
   double mu = 1.0;                 // 1: conformal, 0.5: isometric (the paper's choice)
+  // Each element contributes (e / e_ideal)^exponent. 1 is the paper's sum;
+  // 2 weighs bad elements more: on raw Mesh_3 meshes of CGAL's hand,
+  // elephant and dragon (~100K tets, fixed boundary, 10 iterations) it
+  // raised the worst dihedral angle of the movable tetrahedra by 0.3 to 1.2
+  // degrees and cut those under 10 degrees by a third.
+  double exponent = 2.0;
   int max_iterations = 10;
   double time_limit = 0;           // seconds; 0 means none
   double convergence = 1e-4;       // relative decrease of energy below which the run stops
@@ -278,7 +284,8 @@ private:
         if(e >= n_energy_) continue;
         Vec3 p[K];
         gather(e, p);
-        Element::add_vertex_derivatives(p, int(incidence_[i] % K), opt_.mu, ideal_size(e), element_scratch_[e], g, H);
+        Element::add_powered_vertex_derivatives(p, int(incidence_[i] % K), opt_.mu, ideal_size(e), opt_.exponent,
+                                                element_scratch_[e], g, H);
       }
       Vec3 step;
       if(solve_spd(H, g, step)) d = -opt_.relaxation * step;
@@ -371,7 +378,7 @@ private:
         gather(e, p);
         const double scale = Element::shape_scale(p);
         element_scratch_[e] = float(scale);
-        r.energy = Element::energy(p, opt_.mu, ideal_size(e), scale);
+        r.energy = Element::powered_energy(p, opt_.mu, ideal_size(e), opt_.exponent, scale);
         if(is_movable(e)) Element::angle_cosine_extremes(p, r.cos_min_angle, r.cos_max_angle);
         return r;
       },

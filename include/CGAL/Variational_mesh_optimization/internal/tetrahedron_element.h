@@ -90,9 +90,11 @@ struct Tetrahedron_element
   }
 
   // Adds the gradient and the exact Hessian of energy() with respect to local
-  // vertex k to g and H. Requires V > 0. `inv_V23` is shape_scale(x).
-  static void add_vertex_derivatives(const Vec3* x, int k, double mu, double nu, double inv_V23, Vec3& g, Sym3& H)
+  // vertex k to g and H, and returns energy(). Requires V > 0. `inv_V23` is
+  // shape_scale(x).
+  static double add_vertex_derivatives(const Vec3* x, int k, double mu, double nu, double inv_V23, Vec3& g, Sym3& H)
   {
+    double e = 0;
     const int* p = relabel(k);
     const Vec3& x0 = x[p[0]];
     const Vec3 l1 = x[p[1]] - x0, l2 = x[p[2]] - x0, l3 = x[p[3]] - x0;
@@ -104,6 +106,7 @@ struct Tetrahedron_element
       const double S = squared_length(l1) + squared_length(l2) + squared_length(l3) +
                        squared_length(l2 - l1) + squared_length(l3 - l1) + squared_length(l3 - l2);
       const double E = S * inv_V23;
+      e += mu * E;
       const Vec3 sum_l = l1 + l2 + l3;
       const Vec3 gt = (-2.0 * inv_V23) * sum_l + (-2.0 * E * inv_V / 3.0) * n0;
       g += mu * gt;
@@ -116,13 +119,47 @@ struct Tetrahedron_element
     if(mu < 1)
     {
       const double w = 1 - mu;
+      e += w * (V / nu + nu * inv_V);
       g += (w * (1.0 / nu - nu * inv_V * inv_V)) * n0;
       add_outer(H, w * 2.0 * nu * inv_V * inv_V * inv_V, n0);
     }
+    return e;
   }
-  static void add_vertex_derivatives(const Vec3* x, int k, double mu, double nu, Vec3& g, Sym3& H)
+  static double add_vertex_derivatives(const Vec3* x, int k, double mu, double nu, Vec3& g, Sym3& H)
   {
-    add_vertex_derivatives(x, k, mu, nu, shape_scale(x), g, H);
+    return add_vertex_derivatives(x, k, mu, nu, shape_scale(x), g, H);
+  }
+
+  // The energy of the ideal element for weight mu: mu * 6 * 2^(1/3) + (1 - mu) * 2.
+  static double ideal_energy(double mu) { return mu * ideal_shape_energy() + (1 - mu) * 2.0; }
+
+  // The optimized element energy f = (energy / ideal_energy)^p. With p = 1 it
+  // is the paper's energy up to a constant factor (1 for an ideal element);
+  // p > 1 weighs bad elements more (an L^p norm of the element energies).
+  static double powered_energy(const Vec3* x, double mu, double nu, double p, double inv_V23)
+  {
+    return power(energy(x, mu, nu, inv_V23) / ideal_energy(mu), p);
+  }
+  static double power(double x, double p)
+  {
+    return p == 1 ? x : p == 2 ? x * x : std::pow(x, p);
+  }
+
+  // Adds the gradient and exact Hessian of powered_energy() with respect to
+  // local vertex k: grad f = p r^(p-1) grad e / c and
+  // hess f = p r^(p-1) hess e / c + p (p-1) r^(p-2) grad e grad e^T / c^2,
+  // with c = ideal_energy(mu) and r = e / c.
+  static void add_powered_vertex_derivatives(const Vec3* x, int k, double mu, double nu, double p, double inv_V23,
+                                             Vec3& g, Sym3& H)
+  {
+    Vec3 ge{0, 0, 0};
+    Sym3 He{0, 0, 0, 0, 0, 0};
+    const double c = ideal_energy(mu);
+    const double r = add_vertex_derivatives(x, k, mu, nu, inv_V23, ge, He) / c;
+    const double w = p * power(r, p - 1) / c;
+    g += w * ge;
+    for(int i = 0; i < 6; ++i) H[i] += w * He[i];
+    if(p != 1) add_outer(H, p * (p - 1) * power(r, p - 2) / (c * c), ge);
   }
 
   // Largest t in (0, 1] such that V(x + s d) > keep * V(x) for all s in [0, t].

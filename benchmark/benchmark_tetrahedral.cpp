@@ -143,6 +143,7 @@ int main(int argc, char** argv)
     {"hand", "hand.off"}, {"dragon", "ChineseDragon-10kv.off"}, {"elephant", "elephant.off"}, {"fandisk", "fandisk.off"}};
 
   std::vector<Row> rows;
+  double pipeline_vmo_seconds = 0;
   std::vector<std::string> notes;
   for(const auto& model : models)
   {
@@ -229,6 +230,29 @@ int main(int argc, char** argv)
         run("CGAL exude_mesh_3", 0, [&](C3T3& c) { CGAL::exude_mesh_3(c); });
       }
 #endif
+      if(!smoke)
+      {
+        // Post-processing an already good mesh: the guard must keep it from
+        // getting worse. The pipeline is deterministic, so the first row is
+        // the start of the second.
+        auto pipeline = [&](C3T3& c) {
+#if CGAL_VERSION_MAJOR >= 6
+          CGAL::odt_optimize_mesh_3(c, domain, P::max_iteration_number(iterations));
+#else
+          CGAL::odt_optimize_mesh_3(c, domain, P::max_iteration_number = iterations);
+#endif
+          CGAL::perturb_mesh_3(c, domain);
+          CGAL::exude_mesh_3(c);
+        };
+        run("CGAL ODT + perturb + exude", 0, pipeline);
+        run("  then VMO conformal", iterations, [&](C3T3& c) {
+          pipeline(c);
+          const double t0 = now();
+          CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0).number_of_iterations(iterations));
+          pipeline_vmo_seconds = now() - t0;
+        });
+        rows.back().seconds = pipeline_vmo_seconds;
+      }
     }
   }
 

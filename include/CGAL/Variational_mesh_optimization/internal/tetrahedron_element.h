@@ -142,7 +142,7 @@ struct Tetrahedron_element
   }
   static double power(double x, double p)
   {
-    return p == 1 ? x : p == 2 ? x * x : std::pow(x, p);
+    return p == 0 ? 1.0 : p == 1 ? x : p == 2 ? x * x : std::pow(x, p);
   }
 
   // Adds the gradient and exact Hessian of powered_energy() with respect to
@@ -222,24 +222,27 @@ struct Tetrahedron_element
     }
   }
 
-  // Cosines of the largest and smallest dihedral angles: the smallest angle
-  // has the largest cosine. Works on cosines so the guard needs no acos.
+  // Cosines of the smallest and largest dihedral angles: the smallest angle
+  // has the largest cosine. The extremes are taken on c |c| = a |a| / m
+  // (a = -N_i.N_j, m = |N_i|^2 |N_j|^2), which is monotone in c, so only the
+  // two winners need a square root.
   static void angle_cosine_extremes(const Vec3* x, double& cos_of_min_angle, double& cos_of_max_angle)
   {
     Vec3 N[4];
     face_normals(x, N);
-    double inv[4];
-    for(int k = 0; k < 4; ++k) inv[k] = 1.0 / std::sqrt(squared_length(N[k]));
-    double hi = -2, lo = 2;
+    double nn[4];
+    for(int k = 0; k < 4; ++k) nn[k] = squared_length(N[k]);
+    double hi = -1, lo = 1;
     for(int i = 0; i < 4; ++i)
       for(int j = i + 1; j < 4; ++j)
       {
-        const double c = -dot(N[i], N[j]) * inv[i] * inv[j];
-        hi = (std::max)(hi, c);
-        lo = (std::min)(lo, c);
+        const double a = -dot(N[i], N[j]);
+        const double t = a * std::abs(a) / (nn[i] * nn[j]);
+        hi = (std::max)(hi, t);
+        lo = (std::min)(lo, t);
       }
-    cos_of_min_angle = hi;
-    cos_of_max_angle = lo;
+    cos_of_min_angle = hi >= 0 ? std::sqrt(hi) : -std::sqrt(-hi);
+    cos_of_max_angle = lo >= 0 ? std::sqrt(lo) : -std::sqrt(-lo);
   }
 
   // True if some dihedral angle has a cosine above `cos_of_min_bound` (an

@@ -338,6 +338,59 @@ static void test_lattice_optimization()
   }
 }
 
+// Sliding boundary on a cube: vertices inside a face slide in its plane,
+// vertices on the cube's edges (features at 90 degrees) and corners stay.
+static void test_sliding_boundary_on_a_cube()
+{
+  const int n = 6;
+  Lattice m = jittered_lattice(n, 0.4);
+  // Jitter the vertices inside each face within the face plane.
+  auto on_face = [n](double c) { return c == 0.0 || c == double(n); };
+  for(auto& p : m.points)
+  {
+    int faces = 0;
+    for(int c = 0; c < 3; ++c) faces += on_face(p[c]);
+    if(faces != 1) continue;
+    const std::array<double, 3> before = p;
+    for(int c = 0; c < 3; ++c)
+      if(!on_face(before[c])) p[c] += uniform(-0.3, 0.3);
+    bool ok = true;
+    for(const auto& t : m.tets)
+    {
+      const Vec3 x[4] = {m.points[t[0]], m.points[t[1]], m.points[t[2]], m.points[t[3]]};
+      ok = ok && Tetrahedron_element::is_positive_exact(x);
+    }
+    if(!ok) p = before;
+  }
+  const auto start = m.points;
+  Lattice fixed = m;
+  VMO::optimize_tetrahedral_mesh(fixed.points, fixed.tets, CGAL::parameters::number_of_iterations(10));
+  const VMO::Optimization_result r = VMO::optimize_tetrahedral_mesh(
+    m.points, m.tets, VMO::parameters::fixed_boundary(false).number_of_iterations(10));
+  CHECK(count_invalid(m) == 0);
+  CHECK(r.max_distance_to_input_boundary < 1e-12);
+  bool in_plane = true, features_kept = true, face_vertices_moved = false;
+  for(std::size_t v = 0; v < m.points.size(); ++v)
+  {
+    int faces = 0;
+    for(int c = 0; c < 3; ++c) faces += on_face(start[v][c]);
+    if(faces >= 2 && m.points[v] != start[v]) features_kept = false;
+    if(faces == 1)
+    {
+      for(int c = 0; c < 3; ++c)
+        if(on_face(start[v][c]) && m.points[v][c] != start[v][c]) in_plane = false;
+      if(m.points[v] != start[v]) face_vertices_moved = true;
+    }
+  }
+  CHECK(in_plane);
+  CHECK(features_kept);
+  CHECK(face_vertices_moved);
+  const auto q_fixed = VMO::tetrahedral_mesh_quality(fixed.points, fixed.tets);
+  const auto q_slide = VMO::tetrahedral_mesh_quality(m.points, m.tets);
+  CHECK_MSG(q_slide.min_dihedral_angle > q_fixed.min_dihedral_angle, "min dihedral: fixed %.2f, sliding %.2f",
+            q_fixed.min_dihedral_angle, q_slide.min_dihedral_angle);
+}
+
 static void test_laplacian_rule_keeps_validity()
 {
   Lattice m = jittered_lattice(6, 0.45);
@@ -439,6 +492,7 @@ int main()
   test_positive_cbrt();
   test_lattice_optimization();
   test_laplacian_rule_keeps_validity();
+  test_sliding_boundary_on_a_cube();
   test_constrained_vertices_stay();
   test_parameter_orders();
   test_bad_input_is_rejected();

@@ -6,6 +6,9 @@
 #include "mesh_generation.h"
 #include "test_support.h"
 
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Delaunay_triangulation_3.h>
 #include <CGAL/Mesh_3/min_dihedral_angle.h>
 #include <CGAL/Mesh_3/radius_ratio.h>
@@ -162,6 +165,89 @@ static void test_guard_on_optimized_mesh(const vmo_tools::Surface& surface, doub
   }
 }
 
+// Sliding the boundary of a raw Mesh_3 mesh (as arrays): the mesh stays
+// valid, boundary vertices stay on the input boundary (checked with an AABB
+// tree of the input boundary faces built here), the worst angles of the mesh
+// do not get worse, and fewer slivers are left than with the boundary fixed.
+static void test_sliding_boundary(const VMO::IO::Medit_mesh& raw, double diagonal)
+{
+  using Triangle = K::Triangle_3;
+  const auto faces = VMO::internal::boundary_faces(raw.tetrahedra);
+  std::vector<Triangle> input;
+  std::vector<char> on_boundary(raw.vertices.size(), 0);
+  auto P = [&](int v) { return Point(raw.vertices[v][0], raw.vertices[v][1], raw.vertices[v][2]); };
+  for(const auto& f : faces)
+  {
+    input.push_back(Triangle(P(f[0]), P(f[1]), P(f[2])));
+    for(auto v : f) on_boundary[v] = 1;
+  }
+  using Primitive = CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>;
+  CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>> tree(input.begin(), input.end());
+  tree.accelerate_distance_queries();
+
+  auto fixed = raw.vertices, sliding = raw.vertices;
+  VMO::optimize_tetrahedral_mesh(fixed, raw.tetrahedra, CGAL::parameters::number_of_iterations(10));
+  const auto r = VMO::optimize_tetrahedral_mesh(sliding, raw.tetrahedra,
+                                                VMO::parameters::fixed_boundary(false).number_of_iterations(10));
+  const auto q_raw = VMO::tetrahedral_mesh_quality(raw.vertices, raw.tetrahedra);
+  const auto q_fixed = VMO::tetrahedral_mesh_quality(fixed, raw.tetrahedra);
+  const auto q_slide = VMO::tetrahedral_mesh_quality(sliding, raw.tetrahedra);
+  CHECK(q_slide.inverted_or_flat == 0);
+  double worst = 0;
+  std::size_t moved = 0;
+  for(std::size_t v = 0; v < sliding.size(); ++v)
+  {
+    if(!on_boundary[v]) continue;
+    worst = (std::max)(worst, std::sqrt(tree.squared_distance(Point(sliding[v][0], sliding[v][1], sliding[v][2]))));
+    if(sliding[v] != raw.vertices[v]) ++moved;
+  }
+  CHECK(moved > 100);
+  CHECK_MSG(worst <= 1e-6 * diagonal, "a boundary vertex is %.3g from the input boundary", worst);
+  CHECK(r.max_distance_to_input_boundary <= 1e-6 * diagonal);
+  // Caps, tetrahedra with two faces on the boundary, keep the shape the
+  // surface gives them (DESIGN notes): compare the others.
+  std::map<std::array<std::uint32_t, 3>, int> boundary_face;
+  for(auto f : faces)
+  {
+    std::sort(f.begin(), f.end());
+    boundary_face[f] = 1;
+  }
+  std::vector<char> cap(raw.tetrahedra.size(), 0);
+  std::size_t caps = 0;
+  for(std::size_t t = 0; t < raw.tetrahedra.size(); ++t)
+  {
+    int on = 0;
+    for(int k = 0; k < 4; ++k)
+    {
+      std::array<std::uint32_t, 3> f;
+      int m = 0;
+      for(int j = 0; j < 4; ++j)
+        if(j != k) f[m++] = std::uint32_t(raw.tetrahedra[t][j]);
+      std::sort(f.begin(), f.end());
+      on += int(boundary_face.count(f));
+    }
+    cap[t] = on >= 2;
+    caps += cap[t];
+  }
+  auto not_cap = [&](std::size_t t) { return !cap[t]; };
+  const auto n_fixed = VMO::tetrahedral_mesh_quality(fixed, raw.tetrahedra, not_cap);
+  const auto n_slide = VMO::tetrahedral_mesh_quality(sliding, raw.tetrahedra, not_cap);
+  CHECK(q_slide.min_dihedral_angle >= q_raw.min_dihedral_angle);
+  CHECK(q_slide.max_dihedral_angle <= q_raw.max_dihedral_angle);
+  // Sliding is not yet better than the fixed boundary on every measure (see
+  // the notes of issue 3); what it must do already is fix more slivers.
+  CHECK_MSG(q_slide.tetrahedra_with_min_angle_below_10 < q_fixed.tetrahedra_with_min_angle_below_10,
+            "tetrahedra under 10 degrees: fixed %zu, sliding %zu", q_fixed.tetrahedra_with_min_angle_below_10,
+            q_slide.tetrahedra_with_min_angle_below_10);
+  std::printf("sliding boundary, %zu caps left out: min dihedral fixed %.2f, sliding %.2f; max %.2f, %.2f\n", caps,
+              n_fixed.min_dihedral_angle, n_slide.min_dihedral_angle, n_fixed.max_dihedral_angle,
+              n_slide.max_dihedral_angle);
+  std::printf("sliding boundary: min dihedral raw %.2f, fixed %.2f, sliding %.2f; max %.2f, %.2f, %.2f; %zu boundary "
+              "vertices moved, farthest %.3g from the input\n",
+              q_raw.min_dihedral_angle, q_fixed.min_dihedral_angle, q_slide.min_dihedral_angle, q_raw.max_dihedral_angle,
+              q_fixed.max_dihedral_angle, q_slide.max_dihedral_angle, moved, worst);
+}
+
 // Delaunay tetrahedralizations of random points: the hull is the boundary.
 static void test_random_delaunay_meshes()
 {
@@ -214,6 +300,7 @@ int main(int argc, char** argv)
   vmo_tools::make_raw_mesh_3(surface, size, c3t3);
   std::printf("%s: raw Mesh_3 mesh with %zu cells\n", file.c_str(), std::size_t(c3t3.number_of_cells_in_complex()));
   test_quality_measures_match_cgal(c3t3);
+  test_sliding_boundary(VMO::IO::c3t3_to_medit(c3t3), vmo_tools::bounding_box_diagonal(surface));
   test_c3t3_front_end(c3t3);
   test_guard_on_optimized_mesh(surface, size);
   test_random_delaunay_meshes();

@@ -4,6 +4,7 @@
 
 #include <CGAL/Variational_mesh_optimization/internal/compact_mesh.h>
 #include <CGAL/Variational_mesh_optimization/internal/optimizer_kernel.h>
+#include <CGAL/Variational_mesh_optimization/internal/tetrahedral_boundary.h>
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedron_element.h>
 #include <CGAL/Variational_mesh_optimization/parameters.h>
 #include <CGAL/property_map.h>
@@ -11,6 +12,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -53,9 +55,13 @@ std::vector<bool> boundary_vertices(std::size_t number_of_points, const TetRange
 /// `points` and must be positively oriented
 /// (`CGAL::orientation(p0, p1, p2, p3) == CGAL::POSITIVE`).
 ///
-/// Vertices on the boundary of the mesh stay in place, and so do the vertices
-/// `v` with `get(vertex_is_constrained_map, v)` true (a property map from the
-/// vertex index `std::size_t` to `bool`).
+/// Vertices on the boundary of the mesh (on a face of one tetrahedron) stay
+/// in place by default. With `fixed_boundary(false)`, boundary vertices away
+/// from sharp features slide on the input boundary (each projected back onto
+/// the input faces of its patch after every move), while vertices on feature
+/// edges (`feature_angle`, default 60 degrees) and corners stay. Vertices `v`
+/// with `get(vertex_is_constrained_map, v)` true (a property map from the
+/// vertex index `std::size_t` to `bool`) always stay.
 ///
 /// Named parameters: `VMO::parameters::mu`, `convergence_tolerance`,
 /// `worst_element_guard`, `iteration_callback`, `direction_rule`, and CGAL's
@@ -91,21 +97,38 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
       throw std::invalid_argument("tetrahedron " + std::to_string(t) + " is not positively oriented");
   }
 
-  std::vector<std::uint8_t> motion(n, 3);
-  const std::vector<bool> on_boundary = boundary_vertices(n, elements);
   using CGAL::parameters::choose_parameter;
   using CGAL::parameters::get_parameter;
-  using CGAL::parameters::is_default_parameter;
+  const bool fixed = choose_parameter(get_parameter(np, internal_np::fixed_boundary), true);
+  const double feature_angle = choose_parameter(get_parameter(np, internal_np::feature_angle), 60.0);
+  if(!(feature_angle > 0 && feature_angle < 180)) throw std::invalid_argument("feature_angle must lie in (0, 180)");
   auto constrained = choose_parameter(get_parameter(np, CGAL::internal_np::vertex_is_constrained),
                                       CGAL::Constant_property_map<std::size_t, bool>(false));
+  std::vector<std::uint8_t> motion(n, 3);
+  if(fixed)
+  {
+    const std::vector<bool> on_boundary = boundary_vertices(n, elements);
+    for(std::size_t v = 0; v < n; ++v)
+      if(on_boundary[v]) motion[v] = 0;
+  }
   for(std::size_t v = 0; v < n; ++v)
-    if(on_boundary[v] || get(constrained, v)) motion[v] = 0;
+    if(get(constrained, v)) motion[v] = 0;
 
   internal::Compact_mesh<4> mesh = internal::make_compact_mesh<4>(x, elements, elements.size(), motion);
   std::vector<Vec3>().swap(x);
   std::vector<Kernel::Element_vertices>().swap(elements);
-  Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion);
+  std::unique_ptr<internal::Tetrahedral_boundary> surface;
+  internal::Boundary_motion sliding;
+  if(!fixed)
+  {
+    surface = std::make_unique<internal::Tetrahedral_boundary>(mesh.points, mesh.elements, feature_angle, mesh.motion);
+    sliding.frames = surface->frames();
+    const internal::Tetrahedral_boundary* s = surface.get();
+    sliding.project = [s](std::uint32_t v, const Vec3& p, Vec3& frame) { return s->project(v, p, frame); };
+  }
+  Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion, fixed ? nullptr : &sliding);
   Optimization_result result = kernel.run(options);
+  if(surface) result.max_distance_to_input_boundary = surface->max_distance_to_input(mesh.points);
   for(std::size_t i = 0; i < n; ++i)
     for(int c = 0; c < 3; ++c) points[i][c] = mesh.points[mesh.position_of[i]][c];
   return result;

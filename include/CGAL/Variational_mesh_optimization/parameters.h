@@ -30,12 +30,14 @@ enum worst_element_guard_t { worst_element_guard };
 enum iteration_callback_t { iteration_callback };
 enum direction_rule_t { direction_rule };
 enum energy_exponent_t { energy_exponent };
+enum fixed_boundary_t { fixed_boundary };
+enum feature_angle_t { feature_angle };
 } // namespace internal_np
 
 namespace parameters {
 
 #define CGAL_VMO_PACKAGE_PARAMETERS(X) X(mu) X(convergence_tolerance) X(worst_element_guard) \
-  X(iteration_callback) X(direction_rule) X(energy_exponent)
+  X(iteration_callback) X(direction_rule) X(energy_exponent) X(fixed_boundary) X(feature_angle)
 
 /// A CGAL named-parameter pack that also chains the package's parameters.
 /// It is a `CGAL::Named_function_parameters`, so CGAL's lookup functions and
@@ -78,6 +80,10 @@ struct Package_parameters : CGAL::Named_function_parameters<T, Tag, Base>
 // iteration_callback: a callable `bool(const Iteration_report&)`; returning false stops the run.
 // direction_rule: `Direction_rule::NEWTON` (default) or `Direction_rule::LAPLACIAN` (a baseline).
 // energy_exponent: p >= 1; each element contributes (e / e_ideal)^p (default 2; 1 is the paper's sum).
+// fixed_boundary: keep every boundary vertex in place (default true); false lets
+//   boundary vertices away from sharp features slide on the input boundary.
+// feature_angle: degrees; adjacent boundary faces whose normals turn by more
+//   than this meet at a feature edge (default 60, like CGAL's detect_features).
 CGAL_VMO_PACKAGE_PARAMETERS(CGAL_VMO_FREE_FUNCTION)
 #undef CGAL_VMO_FREE_FUNCTION
 

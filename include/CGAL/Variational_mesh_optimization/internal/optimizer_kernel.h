@@ -55,6 +55,8 @@ struct Optimization_result
   Mesh_optimization_return_code code = MESH_OPTIMIZATION_UNKNOWN_ERROR;
   std::vector<Iteration_report> history;
   std::size_t working_memory_bytes = 0; ///< scratch held by the kernel during the run, beyond the mesh arrays
+  /// Largest distance from a boundary vertex to the input boundary (0 with a fixed boundary).
+  double max_distance_to_input_boundary = 0;
 };
 
 namespace internal {
@@ -84,6 +86,17 @@ struct Kernel_options
 };
 
 
+// How vertices on the boundary move. A vertex with motion dimension 2 moves
+// in the plane orthogonal to frames[v] (the surface normal); one with motion
+// dimension 1 moves along frames[v] (the curve tangent). After each move,
+// `project` brings such a vertex back onto its input geometry and gives the
+// frame there; it is called concurrently, so it must be thread-safe.
+struct Boundary_motion
+{
+  std::vector<Vec3> frames;
+  std::function<Vec3(std::uint32_t vertex, const Vec3& position, Vec3& frame)> project;
+};
+
 template <class Element>
 class Optimizer_kernel
 {
@@ -96,9 +109,14 @@ public:
   // that are outside the meshed domain). `motion_dimension[v]` is 0 for a
   // vertex that must stay, 3 for a free vertex.
   Optimizer_kernel(std::vector<Vec3>& points, const std::vector<Element_vertices>& elements,
-                   std::size_t number_of_energy_elements, const std::vector<std::uint8_t>& motion_dimension)
-    : x_(points), elements_(elements), n_energy_(number_of_energy_elements), motion_(motion_dimension)
+                   std::size_t number_of_energy_elements, const std::vector<std::uint8_t>& motion_dimension,
+                   Boundary_motion* boundary = nullptr)
+    : x_(points), elements_(elements), n_energy_(number_of_energy_elements), motion_(motion_dimension),
+      boundary_(boundary)
   {
+    const bool slides = std::any_of(motion_.begin(), motion_.end(), [](std::uint8_t m) { return m == 1 || m == 2; });
+    if(slides && (!boundary_ || boundary_->frames.size() != x_.size() || !boundary_->project))
+      throw std::invalid_argument("vertices with motion dimension 1 or 2 need frames and a projection");
     if(motion_.size() != x_.size()) throw std::invalid_argument("motion classes and points differ in number");
     if(n_energy_ > elements_.size()) throw std::invalid_argument("more energy elements than elements");
     build_incidence();
@@ -132,6 +150,7 @@ public:
       const Iteration_report previous = result.history.back();
       compute_directions();
       control_steps();
+      if(boundary_) project_boundary_moves();
       const std::size_t moved = apply_moves();
       compute_vertex_sizes();
       report = measure(it);
@@ -274,6 +293,8 @@ private:
           ++count;
         }
         if(count) d = (1.0 / count) * c - x_[v];
+        if(motion_[v] == 2) d = d - dot(d, boundary_->frames[v]) * boundary_->frames[v];
+        if(motion_[v] == 1) d = dot(d, boundary_->frames[v]) * boundary_->frames[v];
         return;
       }
       Vec3 g{0, 0, 0};
@@ -287,8 +308,94 @@ private:
         Element::add_powered_vertex_derivatives(p, int(incidence_[i] % K), opt_.mu, ideal_size(e), opt_.exponent,
                                                 element_scratch_[e], g, H);
       }
-      Vec3 step;
-      if(solve_spd(H, g, step)) d = -opt_.relaxation * step;
+      d = -opt_.relaxation * constrained_newton_step(v, g, H);
+    });
+  }
+
+  // d = T (T^T H T)^-1 T^T g, with T the identity (free vertex), a basis of
+  // the tangent plane (motion 2) or the tangent (motion 1). H is positive
+  // definite, so each reduced system is too; a failed solve gives no step.
+  Vec3 constrained_newton_step(std::size_t v, const Vec3& g, const Sym3& H) const
+  {
+    Vec3 step{0, 0, 0};
+    if(motion_[v] == 3)
+    {
+      if(!solve_spd(H, g, step)) step = Vec3{0, 0, 0};
+      return step;
+    }
+    const Vec3& f = boundary_->frames[v];
+    if(motion_[v] == 1)
+    {
+      const double curvature = dot(f, multiply(H, f));
+      return curvature > 0 ? (dot(f, g) / curvature) * f : step;
+    }
+    Vec3 t1, t2;
+    tangent_basis(f, t1, t2);
+    const Vec3 Ht1 = multiply(H, t1), Ht2 = multiply(H, t2);
+    const double a = dot(t1, Ht1), b = dot(t1, Ht2), c = dot(t2, Ht2);
+    const double det = a * c - b * b;
+    if(!(a > 0 && det > 0)) return step;
+    const double g1 = dot(t1, g), g2 = dot(t2, g);
+    return ((c * g1 - b * g2) / det) * t1 + ((a * g2 - b * g1) / det) * t2;
+  }
+
+  static void tangent_basis(const Vec3& n, Vec3& t1, Vec3& t2)
+  {
+    // Any unit vector orthogonal to n, then n x t1.
+    const Vec3 helper = std::abs(n[0]) < 0.6 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+    t1 = cross(n, helper);
+    t1 = (1.0 / std::sqrt(squared_length(t1))) * t1;
+    t2 = cross(n, t1);
+  }
+
+  // Moves along a frame leave the input geometry; bring boundary vertices
+  // back onto it, then check every element again: an element the projection
+  // invalidates (or that breaks the guard) loses the moves of its vertices,
+  // until none is left, so the mesh stays valid.
+  void project_boundary_moves()
+  {
+    std::vector<Vec3>& frames = boundary_->frames;
+    std::vector<Vec3> projected_frame(x_.size());
+    parallel_for_each_index(x_.size(), [&](std::size_t v) {
+      Vec3& d = direction_[v];
+      projected_frame[v] = frames[v];
+      if(motion_[v] == 3 || motion_[v] == 0 || (d[0] == 0 && d[1] == 0 && d[2] == 0)) return;
+      const Vec3 target = boundary_->project(std::uint32_t(v), x_[v] + d, projected_frame[v]);
+      d = target - x_[v];
+    });
+    const double cos_bound_min_angle = worst_.cos_min_angle, cos_bound_max_angle = worst_.cos_max_angle;
+    for(;;)
+    {
+      parallel_for_each_index(elements_.size(), [&](std::size_t e) {
+        element_scratch_[e] = 1.0f;
+        if(!has_moving_vertex(e)) return;
+        Vec3 q[K];
+        gather_moved(e, q);
+        const double measure = Element::signed_measure(q);
+        if(!(measure > 0) || (Element::needs_exact_check(q, measure) && !Element::is_positive_exact(q)) ||
+           (opt_.worst_element_guard && e < n_energy_ &&
+            Element::violates_angle_bounds(q, cos_bound_min_angle, cos_bound_max_angle)))
+          element_scratch_[e] = 0.0f;
+      });
+      const std::size_t stopped = parallel_reduce_index(
+        x_.size(), std::size_t(0),
+        [&](std::size_t v) -> std::size_t {
+          Vec3& d = direction_[v];
+          if(d[0] == 0 && d[1] == 0 && d[2] == 0) return 0;
+          for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
+            if(element_scratch_[incidence_[i] / K] == 0.0f)
+            {
+              d = Vec3{0, 0, 0};
+              return 1;
+            }
+          return 0;
+        },
+        [](std::size_t a, std::size_t b) { return a + b; });
+      if(stopped == 0) break;
+    }
+    parallel_for_each_index(x_.size(), [&](std::size_t v) {
+      const Vec3& d = direction_[v];
+      if(d[0] != 0 || d[1] != 0 || d[2] != 0) frames[v] = projected_frame[v];
     });
   }
 
@@ -403,6 +510,7 @@ private:
   const std::vector<Element_vertices>& elements_;
   std::size_t n_energy_;
   const std::vector<std::uint8_t>& motion_;
+  Boundary_motion* boundary_;
   std::vector<std::uint32_t> incidence_offsets_, incidence_;
   Kernel_options opt_;
   Stats worst_;

@@ -32,12 +32,13 @@ enum direction_rule_t { direction_rule };
 enum energy_exponent_t { energy_exponent };
 enum fixed_boundary_t { fixed_boundary };
 enum feature_angle_t { feature_angle };
+enum polish_worst_elements_t { polish_worst_elements };
 } // namespace internal_np
 
 namespace parameters {
 
 #define CGAL_VMO_PACKAGE_PARAMETERS(X) X(mu) X(convergence_tolerance) X(worst_element_guard) \
-  X(iteration_callback) X(direction_rule) X(energy_exponent) X(fixed_boundary) X(feature_angle)
+  X(iteration_callback) X(direction_rule) X(energy_exponent) X(fixed_boundary) X(feature_angle) X(polish_worst_elements)
 
 /// A CGAL named-parameter pack that also chains the package's parameters.
 /// It is a `CGAL::Named_function_parameters`, so CGAL's lookup functions and
@@ -82,6 +83,9 @@ struct Package_parameters : CGAL::Named_function_parameters<T, Tag, Base>
 // energy_exponent: p >= 1; each element contributes (e / e_ideal)^p (default 2; 1 is the paper's sum).
 // fixed_boundary: keep every boundary vertex in place (default true); false lets
 //   boundary vertices away from sharp features slide on the input boundary.
+// polish_worst_elements: after each concurrent move, free vertices of the
+//   elements under 15 degrees take local steps that must raise the worst angle
+//   of their star (default true).
 // feature_angle: degrees; adjacent boundary faces whose normals turn by more
 //   than this meet at a feature edge (default 60, like CGAL's detect_features).
 CGAL_VMO_PACKAGE_PARAMETERS(CGAL_VMO_FREE_FUNCTION)
@@ -104,6 +108,7 @@ Kernel_options kernel_options_from(const NamedParameters& np)
   o.convergence = choose_parameter(get_parameter(np, internal_np::convergence_tolerance), 1e-4);
   o.worst_element_guard = choose_parameter(get_parameter(np, internal_np::worst_element_guard), true);
   o.exponent = choose_parameter(get_parameter(np, internal_np::energy_exponent), 2.0);
+  o.polish_worst = choose_parameter(get_parameter(np, internal_np::polish_worst_elements), true);
   o.direction = choose_parameter(get_parameter(np, internal_np::direction_rule), Direction_rule::NEWTON);
   o.callback = choose_parameter(get_parameter(np, internal_np::iteration_callback),
                                 std::function<bool(const Iteration_report&)>());

@@ -81,6 +81,13 @@ struct Kernel_options
   // of CGAL's hand and elephant, 0.7 leaves about a third as many tetrahedra
   // under 10 degrees after 10 iterations as full steps do.
   double relaxation = 0.7;
+  // Newton steps on a steep local energy for the free vertices of the
+  // elements under 15 degrees, after each concurrent move (see
+  // polish_worst_elements). On raw Mesh_3 meshes of CGAL's hand, elephant and
+  // dragon (~100K tets, fixed boundary, 10 iterations) it raised the worst
+  // dihedral of the movable tetrahedra from 5.19 / 2.99 / 3.99 to
+  // 6.82 / 3.34 / 4.29 degrees.
+  bool polish_worst = true;
   Direction_rule direction = Direction_rule::NEWTON;
   std::function<bool(const Iteration_report&)> callback; // return false to stop
 };
@@ -152,6 +159,7 @@ public:
       control_steps();
       if(boundary_) project_boundary_moves();
       const std::size_t moved = apply_moves();
+      if(opt_.polish_worst && opt_.direction == Direction_rule::NEWTON) polish_worst_elements();
       compute_vertex_sizes();
       report = measure(it);
       report.moved_vertices = moved;
@@ -452,6 +460,103 @@ private:
         },
         [](std::size_t a, std::size_t b) { return a + b; });
       if(changed == 0) break;
+    }
+  }
+
+  // The sum of element energies trades a few bad elements for many good ones.
+  // After each concurrent move, the free vertices of the worst elements take
+  // a few Newton steps on a steep local energy (exponent 8, close to the
+  // worst element of their star), accepted only when the worst angle of the
+  // star gets better. The chosen vertices share no element, so they move in
+  // parallel and the result does not depend on the thread count.
+  void polish_worst_elements()
+  {
+    const double cos_threshold = std::cos(15.0 * 3.14159265358979323846 / 180.0);
+    // The scratch floats are free here: mark the elements under 15 degrees.
+    parallel_for_each_index(n_energy_, [&](std::size_t e) {
+      element_scratch_[e] = -2.0f;
+      if(!is_movable(e)) return;
+      Vec3 p[K];
+      gather(e, p);
+      double c_min, c_max;
+      Element::angle_cosine_extremes(p, c_min, c_max);
+      if(c_min > cos_threshold) element_scratch_[e] = float(c_min);
+    });
+    std::vector<std::pair<double, std::uint32_t>> bad; // (cos of min angle, element), worst first
+    for(std::size_t e = 0; e < n_energy_; ++e)
+      if(element_scratch_[e] > -1.5f) bad.push_back({element_scratch_[e], std::uint32_t(e)});
+    std::sort(bad.begin(), bad.end(), [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+    std::vector<std::uint8_t> blocked(x_.size(), 0);
+    std::vector<std::uint32_t> chosen;
+    for(const auto& [c, e] : bad)
+      for(std::uint32_t v : elements_[e])
+      {
+        if(motion_[v] != 3 || blocked[v]) continue;
+        chosen.push_back(v);
+        for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
+          for(std::uint32_t w : elements_[incidence_[i] / K]) blocked[w] = 1;
+      }
+    parallel_for_each_index(chosen.size(), [&](std::size_t i) { polish_vertex(chosen[i]); });
+  }
+
+  // Worst angles of the star of v (as cosines), with v at position y; false
+  // if an element of the star is not valid there.
+  bool star_quality(std::uint32_t v, const Vec3& y, double& c_min, double& c_max) const
+  {
+    c_min = -1;
+    c_max = 1;
+    for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
+    {
+      const std::size_t e = incidence_[i] / K;
+      Vec3 p[K];
+      gather(e, p);
+      p[incidence_[i] % K] = y;
+      const double measure = Element::signed_measure(p);
+      if(!(measure > 0) || (Element::needs_exact_check(p, measure) && !Element::is_positive_exact(p))) return false;
+      if(e >= n_energy_) continue;
+      double a, b;
+      Element::angle_cosine_extremes(p, a, b);
+      c_min = (std::max)(c_min, a);
+      c_max = (std::min)(c_max, b);
+    }
+    return true;
+  }
+
+  void polish_vertex(std::uint32_t v)
+  {
+    double c_min, c_max;
+    if(!star_quality(v, x_[v], c_min, c_max)) return;
+    for(int step = 0; step < 3; ++step)
+    {
+      Vec3 g{0, 0, 0};
+      Sym3 H{0, 0, 0, 0, 0, 0};
+      for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
+      {
+        const std::size_t e = incidence_[i] / K;
+        if(e >= n_energy_) continue;
+        Vec3 p[K];
+        gather(e, p);
+        Element::add_powered_vertex_derivatives(p, int(incidence_[i] % K), opt_.mu, ideal_size(e), 8.0,
+                                                Element::shape_scale(p), g, H);
+      }
+      Vec3 d;
+      if(!solve_spd(H, g, d)) return;
+      bool improved = false;
+      for(double t = 1; t > 1.0 / 64; t *= 0.5)
+      {
+        const Vec3 y = x_[v] - t * d;
+        double a, b;
+        // Better smallest angle, and a largest angle no worse than the star's.
+        if(star_quality(v, y, a, b) && a < c_min && b >= (std::min)(c_max, worst_.cos_max_angle))
+        {
+          x_[v] = y;
+          c_min = a;
+          c_max = b;
+          improved = true;
+          break;
+        }
+      }
+      if(!improved) return;
     }
   }
 

@@ -1,7 +1,8 @@
 // Benchmark: the variational optimizer against CGAL's Mesh_3 optimizers and
 // a Laplacian smoother, each from the same raw Mesh_3 mesh (regenerated for
 // every method: Mesh_3 is deterministic, and copying a C3T3 is not safe in
-// CGAL 5.5). The boundary is fixed for this optimizer and the Laplacian.
+// CGAL 5.5). The boundary is fixed for this optimizer (but in the "sliding
+// surface" row) and for the Laplacian.
 //
 // usage: benchmark_tetrahedral [--smoke] [--data DIR] [--models hand,dragon,elephant]
 //                              [--sizes 10000,100000] [--iterations N] [--speed-tets N]
@@ -190,6 +191,10 @@ int main(int argc, char** argv)
       });
       run("VMO isometric", iterations, [&](C3T3& c) {
         CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(0.5).convergence_tolerance(0.0).number_of_iterations(iterations));
+      });
+      run("VMO conformal, sliding surface", iterations, [&](C3T3& c) {
+        CGAL::variational_optimize_mesh_3(
+          c, VMO::parameters::mu(1.0).fixed_boundary(false).convergence_tolerance(0.0).number_of_iterations(iterations));
       });
       run("Laplacian, same step control", iterations, [&](C3T3& c) {
         CGAL::variational_optimize_mesh_3(c, VMO::parameters::direction_rule(VMO::Direction_rule::LAPLACIAN)

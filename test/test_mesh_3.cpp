@@ -139,6 +139,50 @@ static void test_c3t3_front_end(C3T3& c3t3)
               before.min_angle_movable, after.min_angle_movable, before.max_angle_movable, after.max_angle_movable);
 }
 
+// The C3T3 front end with sliding surface vertices: every finite cell stays
+// positive, curve and corner vertices stay, surface vertices stay on the
+// input facets of the complex, and the worst angles do not get worse.
+static void test_c3t3_sliding(const vmo_tools::Surface& surface, double size)
+{
+  C3T3 c3t3;
+  vmo_tools::make_raw_mesh_3(surface, size, c3t3);
+  auto& tr = c3t3.triangulation();
+  using Triangle = K::Triangle_3;
+  std::vector<Triangle> input;
+  for(auto f = c3t3.facets_in_complex_begin(); f != c3t3.facets_in_complex_end(); ++f)
+    input.push_back(tr.triangle(*f));
+  using Primitive = CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>;
+  CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>> tree(input.begin(), input.end());
+  tree.accelerate_distance_queries();
+  std::map<C3T3::Vertex_handle, Point> start;
+  for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v) start[v] = tr.point(v).point();
+  const Cell_record before = inspect(c3t3);
+  CGAL::variational_optimize_mesh_3(c3t3, VMO::parameters::fixed_boundary(false).number_of_iterations(10));
+  const Cell_record after = inspect(c3t3);
+  CHECK(after.invalid_finite_cells == 0);
+  bool curves_kept = true;
+  double farthest = 0;
+  std::size_t surface_moved = 0;
+  for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v)
+  {
+    const int d = c3t3.in_dimension(v);
+    if(d < 2 && tr.point(v).point() != start[v]) curves_kept = false;
+    if(d == 2)
+    {
+      farthest = (std::max)(farthest, std::sqrt(tree.squared_distance(tr.point(v).point())));
+      if(tr.point(v).point() != start[v]) ++surface_moved;
+    }
+  }
+  CHECK(curves_kept);
+  CHECK(surface_moved > 100);
+  CHECK_MSG(farthest <= 1e-6 * vmo_tools::bounding_box_diagonal(surface), "a surface vertex is %.3g off", farthest);
+  CHECK(after.min_angle_all >= before.min_angle_all);
+  CHECK(after.max_angle_all <= before.max_angle_all);
+  std::printf("C3T3 sliding: %zu surface vertices moved, farthest %.3g; min dihedral %.2f -> %.2f, max %.2f -> %.2f\n",
+              surface_moved, farthest, before.min_angle_all, after.min_angle_all, before.max_angle_all,
+              after.max_angle_all);
+}
+
 // Mesh_3's full pipeline (perturb + exude) output is already good: the
 // guard must keep the worst angles from getting worse, for both energies.
 static void test_guard_on_optimized_mesh(const vmo_tools::Surface& surface, double size)
@@ -303,6 +347,7 @@ int main(int argc, char** argv)
   test_sliding_boundary(VMO::IO::c3t3_to_medit(c3t3), vmo_tools::bounding_box_diagonal(surface));
   test_c3t3_front_end(c3t3);
   test_guard_on_optimized_mesh(surface, size);
+  test_c3t3_sliding(surface, size);
   test_random_delaunay_meshes();
   return vmo_test::finish();
 }

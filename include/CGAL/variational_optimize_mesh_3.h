@@ -5,6 +5,7 @@
 
 #include <CGAL/Variational_mesh_optimization/internal/compact_mesh.h>
 #include <CGAL/Variational_mesh_optimization/internal/optimizer_kernel.h>
+#include <CGAL/Variational_mesh_optimization/internal/tetrahedral_boundary.h>
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedron_element.h>
 #include <CGAL/Variational_mesh_optimization/parameters.h>
 #include <CGAL/Handle_hash_function.h>
@@ -14,6 +15,8 @@
 
 #include <cstdint>
 #include <iterator>
+#include <map>
+#include <memory>
 #include <unordered_map>
 #include <vector>
 
@@ -25,9 +28,12 @@ namespace CGAL {
 /// triangulation (in the complex or not) stays positively oriented.
 ///
 /// The elements are the cells in the complex. Vertices of dimension 3 (inside
-/// a subdomain) move; vertices on surfaces, curves and corners (dimension < 3),
-/// vertices on the convex hull of the triangulation, and vertices with
-/// `get(vertex_is_constrained_map, v)` true stay.
+/// a subdomain) move. With `fixed_boundary(false)`, vertices of dimension 2
+/// slide on the facets in the complex of their surface patch (the input
+/// surface as it was; interfaces between subdomains too), each projected back
+/// after every move; a vertex on several patches stays. Vertices on curves
+/// and corners (dimension < 2), on the convex hull of the triangulation, and
+/// vertices with `get(vertex_is_constrained_map, v)` true always stay.
 ///
 /// Moving vertices breaks the Delaunay (regular) property of the
 /// triangulation: do not run CGAL's refinement or ODT / Lloyd / exude after it.
@@ -85,11 +91,13 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
   // Hull vertices stay: moving one could invalidate an infinite cell.
   std::vector<Vertex_handle> hull;
   if(tr.dimension() == 3) tr.adjacent_vertices(tr.infinite_vertex(), std::back_inserter(hull));
+  const bool fixed = choose_parameter(get_parameter(np, VMO::internal_np::fixed_boundary), true);
   std::vector<std::uint8_t> motion(handles.size(), 0);
   for(std::size_t i = 0; i < handles.size(); ++i)
   {
     const Vertex_handle v = handles[i];
-    if(c3t3.in_dimension(v) == 3 && !get(constrained, v)) motion[i] = 3;
+    const int dimension = c3t3.in_dimension(v);
+    if((dimension == 3 || (dimension == 2 && !fixed)) && !get(constrained, v)) motion[i] = 3;
   }
   for(Vertex_handle v : hull) motion[index.at(v)] = 0;
 
@@ -97,7 +105,34 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     VMO::internal::make_compact_mesh<4>(x, elements, number_of_energy_elements, motion);
   std::vector<Vec3>().swap(x);
   std::vector<Kernel::Element_vertices>().swap(elements);
-  Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion);
+  // Sliding: the facets in the complex are the input surface, one patch per
+  // surface patch index (interfaces between subdomains included); vertices
+  // on curves and corners (dimension < 2) stay.
+  std::unique_ptr<VMO::internal::Boundary_surface> surface;
+  VMO::internal::Boundary_motion sliding;
+  if(!fixed)
+  {
+    VMO::internal::Boundary_patches patches;
+    std::map<typename C3T3::Surface_patch_index, int> patch_number;
+    for(auto f = c3t3.facets_in_complex_begin(); f != c3t3.facets_in_complex_end(); ++f)
+    {
+      std::array<std::uint32_t, 3> t;
+      int k = 0;
+      for(int j = 0; j < 4; ++j)
+        if(j != f->second) t[k++] = mesh.position_of[index.at(f->first->vertex(j))];
+      patches.faces.push_back(t);
+      const auto it = patch_number.emplace(c3t3.surface_patch_index(*f), int(patch_number.size())).first;
+      patches.face_patch.push_back(it->second);
+    }
+    patches.on_feature.assign(handles.size(), 0);
+    for(std::size_t i = 0; i < handles.size(); ++i)
+      if(c3t3.in_dimension(handles[i]) < 2) patches.on_feature[mesh.position_of[i]] = 1;
+    surface = std::make_unique<VMO::internal::Boundary_surface>(mesh.points, patches, mesh.motion);
+    sliding.frames = surface->frames();
+    const VMO::internal::Boundary_surface* s = surface.get();
+    sliding.project = [s](std::uint32_t v, const Vec3& p, Vec3& frame) { return s->project(v, p, frame); };
+  }
+  Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion, fixed ? nullptr : &sliding);
   const VMO::Optimization_result result = kernel.run(options);
 
   auto weight = tr.geom_traits().compute_weight_3_object();
@@ -105,7 +140,7 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
   using Bare_point = typename GT::Point_3;
   for(std::size_t i = 0; i < handles.size(); ++i)
   {
-    if(motion[i] == 0) continue;
+    if(mesh.motion[mesh.position_of[i]] == 0) continue;
     const Vertex_handle v = handles[i];
     const Vec3& p = mesh.points[mesh.position_of[i]];
     v->set_point(make_weighted(Bare_point(p[0], p[1], p[2]), weight(tr.point(v))));

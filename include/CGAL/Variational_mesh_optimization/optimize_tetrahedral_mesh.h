@@ -117,13 +117,14 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
   internal::Compact_mesh<4> mesh = internal::make_compact_mesh<4>(x, elements, elements.size(), motion);
   std::vector<Vec3>().swap(x);
   std::vector<Kernel::Element_vertices>().swap(elements);
-  std::unique_ptr<internal::Tetrahedral_boundary> surface;
+  std::unique_ptr<internal::Boundary_surface> surface;
   internal::Boundary_motion sliding;
   if(!fixed)
   {
-    surface = std::make_unique<internal::Tetrahedral_boundary>(mesh.points, mesh.elements, feature_angle, mesh.motion);
+    surface = std::make_unique<internal::Boundary_surface>(
+      mesh.points, internal::tetrahedral_boundary_patches(mesh.points, mesh.elements, feature_angle), mesh.motion);
     sliding.frames = surface->frames();
-    const internal::Tetrahedral_boundary* s = surface.get();
+    const internal::Boundary_surface* s = surface.get();
     sliding.project = [s](std::uint32_t v, const Vec3& p, Vec3& frame) { return s->project(v, p, frame); };
   }
   Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion, fixed ? nullptr : &sliding);

@@ -6,8 +6,9 @@
 // back onto the input boundary of its patch (one CGAL AABB tree per patch,
 // built on the input positions).
 //
-// In this version vertices on a feature curve or a corner stay in place;
-// every other boundary vertex slides on its patch.
+// In this version vertices on a feature curve or a corner, and vertices on
+// several patches, stay in place; every other boundary vertex slides on its
+// patch.
 #ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_TETRAHEDRAL_BOUNDARY_H
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_TETRAHEDRAL_BOUNDARY_H
 
@@ -64,7 +65,66 @@ std::vector<std::array<std::uint32_t, 3>> boundary_faces(const TetRange& tets)
   return result;
 }
 
-class Tetrahedral_boundary
+// Boundary faces split into patches, with the class of each boundary vertex:
+// feature (on an edge between patches, a feature edge or a non-manifold edge)
+// or smooth.
+struct Boundary_patches
+{
+  std::vector<std::array<std::uint32_t, 3>> faces;
+  std::vector<int> face_patch;
+  std::vector<char> on_feature; // per vertex
+};
+
+// Patches of the boundary of a tetrahedral mesh: faces connected across
+// edges that are not features (the normals of the two faces turn by less
+// than the feature angle).
+template <class TetRange>
+Boundary_patches tetrahedral_boundary_patches(const std::vector<Vec3>& points, const TetRange& tets,
+                                              double feature_angle_degrees)
+{
+  Boundary_patches b;
+  b.faces = boundary_faces(tets);
+  const std::size_t nf = b.faces.size();
+  std::vector<Vec3> normal(nf);
+  for(std::size_t f = 0; f < nf; ++f)
+    normal[f] = cross(points[b.faces[f][1]] - points[b.faces[f][0]], points[b.faces[f][2]] - points[b.faces[f][0]]);
+  std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint32_t>> edge_faces;
+  for(std::size_t f = 0; f < nf; ++f)
+    for(int i = 0; i < 3; ++i)
+    {
+      std::uint32_t a = b.faces[f][i], c = b.faces[f][(i + 1) % 3];
+      if(a > c) std::swap(a, c);
+      edge_faces[{a, c}].push_back(std::uint32_t(f));
+    }
+  const double cos_threshold = std::cos(feature_angle_degrees * 3.14159265358979323846 / 180.0);
+  b.on_feature.assign(points.size(), 0);
+  std::vector<std::uint32_t> parent(nf);
+  for(std::size_t f = 0; f < nf; ++f) parent[f] = std::uint32_t(f);
+  auto find = [&](std::uint32_t f) {
+    while(parent[f] != f) f = parent[f] = parent[parent[f]];
+    return f;
+  };
+  for(const auto& [edge, fs] : edge_faces)
+  {
+    bool feature = fs.size() != 2;
+    if(!feature)
+    {
+      const Vec3 &n0 = normal[fs[0]], &n1 = normal[fs[1]];
+      feature = dot(n0, n1) / std::sqrt(squared_length(n0) * squared_length(n1)) < cos_threshold;
+    }
+    if(feature) b.on_feature[edge.first] = b.on_feature[edge.second] = 1;
+    else parent[find(fs[0])] = find(fs[1]);
+  }
+  std::map<std::uint32_t, int> patch_id;
+  b.face_patch.resize(nf);
+  for(std::size_t f = 0; f < nf; ++f)
+    b.face_patch[f] = patch_id.emplace(find(std::uint32_t(f)), int(patch_id.size())).first->second;
+  return b;
+}
+
+// The input boundary surface, one AABB tree per patch over the input
+// faces, for projecting sliding vertices back and for measuring distances.
+class Boundary_surface
 {
   using K = CGAL::Exact_predicates_inexact_constructions_kernel;
   using Triangles = std::vector<K::Triangle_3>;
@@ -72,84 +132,40 @@ class Tetrahedral_boundary
   using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
 
 public:
-  /// `motion` is updated: boundary vertices that may slide get 2, feature
-  /// and corner vertices 0; vertices already 0 stay 0.
-  template <class TetRange>
-  Tetrahedral_boundary(const std::vector<Vec3>& points, const TetRange& tets, double feature_angle_degrees,
-                       std::vector<std::uint8_t>& motion)
+  /// `motion` is updated: a boundary vertex that may move (motion != 0) gets
+  /// 2 if it is not on a feature and all its faces are in one patch, else 0.
+  Boundary_surface(const std::vector<Vec3>& points, const Boundary_patches& b, std::vector<std::uint8_t>& motion)
   {
-    faces_ = boundary_faces(tets);
-    const std::size_t nf = faces_.size();
-    std::vector<Vec3> normal(nf);
-    for(std::size_t f = 0; f < nf; ++f)
-      normal[f] = cross(points[faces_[f][1]] - points[faces_[f][0]], points[faces_[f][2]] - points[faces_[f][0]]);
-    // Edges of the boundary and their faces.
-    std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint32_t>> edge_faces;
-    for(std::size_t f = 0; f < nf; ++f)
-      for(int i = 0; i < 3; ++i)
-      {
-        std::uint32_t a = faces_[f][i], b = faces_[f][(i + 1) % 3];
-        if(a > b) std::swap(a, b);
-        edge_faces[{a, b}].push_back(std::uint32_t(f));
-      }
-    const double cos_threshold = std::cos(feature_angle_degrees * 3.14159265358979323846 / 180.0);
-    std::vector<int> feature_edges_at(points.size(), 0);
-    std::vector<char> on_boundary(points.size(), 0);
-    for(const auto& f : faces_)
-      for(std::uint32_t v : f) on_boundary[v] = 1;
-    // Patches: union-find over faces across non-feature edges.
-    std::vector<std::uint32_t> parent(nf);
-    for(std::size_t f = 0; f < nf; ++f) parent[f] = std::uint32_t(f);
-    auto find = [&](std::uint32_t f) {
-      while(parent[f] != f) f = parent[f] = parent[parent[f]];
-      return f;
-    };
-    for(const auto& [edge, fs] : edge_faces)
-    {
-      bool feature = fs.size() != 2;
-      if(!feature)
-      {
-        const Vec3 &n0 = normal[fs[0]], &n1 = normal[fs[1]];
-        const double c = dot(n0, n1) / std::sqrt(squared_length(n0) * squared_length(n1));
-        feature = c < cos_threshold; // the normals turn by more than the feature angle
-      }
-      if(feature)
-      {
-        ++feature_edges_at[edge.first];
-        ++feature_edges_at[edge.second];
-      }
-      else
-        parent[find(fs[0])] = find(fs[1]);
-    }
-    patch_of_vertex_.assign(points.size(), -1);
-    std::map<std::uint32_t, int> patch_id;
-    std::vector<int> face_patch(nf);
-    for(std::size_t f = 0; f < nf; ++f)
-    {
-      auto it = patch_id.emplace(find(std::uint32_t(f)), int(patch_id.size())).first;
-      face_patch[f] = it->second;
-    }
-    triangles_.resize(patch_id.size());
-    unit_normals_.resize(patch_id.size());
+    const std::size_t nf = b.faces.size();
+    const int patches = nf ? 1 + *std::max_element(b.face_patch.begin(), b.face_patch.end()) : 0;
+    triangles_.resize(patches);
+    unit_normals_.resize(patches);
     frames_.assign(points.size(), Vec3{0, 0, 0});
+    patch_of_vertex_.assign(points.size(), -1);
+    std::vector<char> several_patches(points.size(), 0);
     for(std::size_t f = 0; f < nf; ++f)
     {
-      const auto& t = faces_[f];
+      const auto& t = b.faces[f];
+      const Vec3 normal = cross(points[t[1]] - points[t[0]], points[t[2]] - points[t[0]]);
       auto P = [&](std::uint32_t v) { return K::Point_3(points[v][0], points[v][1], points[v][2]); };
-      triangles_[face_patch[f]].push_back(K::Triangle_3(P(t[0]), P(t[1]), P(t[2])));
-      unit_normals_[face_patch[f]].push_back((1.0 / std::sqrt(squared_length(normal[f]))) * normal[f]);
+      const int patch = b.face_patch[f];
+      triangles_[patch].push_back(K::Triangle_3(P(t[0]), P(t[1]), P(t[2])));
+      unit_normals_[patch].push_back((1.0 / std::sqrt(squared_length(normal))) * normal);
       for(std::uint32_t v : t)
       {
-        frames_[v] += normal[f]; // area-weighted: |normal| is twice the area
-        patch_of_vertex_[v] = face_patch[f];
+        // Faces of one patch may be oriented either way (an interface
+        // between subdomains): align each with the first seen.
+        frames_[v] += (dot(frames_[v], normal) < 0 ? -1.0 : 1.0) * normal; // area-weighted
+        if(patch_of_vertex_[v] >= 0 && patch_of_vertex_[v] != patch) several_patches[v] = 1;
+        patch_of_vertex_[v] = patch;
       }
     }
     for(std::size_t v = 0; v < points.size(); ++v)
     {
-      if(!on_boundary[v]) continue;
+      if(patch_of_vertex_[v] < 0) continue;
       const double len = std::sqrt(squared_length(frames_[v]));
       if(len > 0) frames_[v] = (1.0 / len) * frames_[v];
-      if(motion[v] != 0) motion[v] = (feature_edges_at[v] == 0 && len > 0) ? 2 : 0;
+      if(motion[v] != 0) motion[v] = (!b.on_feature[v] && !several_patches[v] && len > 0) ? 2 : 0;
     }
     for(std::size_t p = 0; p < triangles_.size(); ++p)
     {

@@ -1,7 +1,10 @@
 // The one optimization kernel shared by every front end (Algorithm 1 of
-// Jiao, Wang & Zha): per-vertex Newton step on the sum of element energies,
+// Jiao, Wang & Zha): per-vertex Newton step on the sum of element energies
+// (in the tangent plane or along the tangent for boundary vertices),
 // asynchronous step-size control that keeps every element valid, a
-// worst-element guard, and a concurrent (Jacobi) update.
+// worst-element guard, a concurrent (Jacobi) update, projection of boundary
+// vertices back onto their input geometry, and a polishing pass for the
+// worst elements. doc/design.md describes one iteration step by step.
 //
 // The kernel sees a compact indexed mesh only: coordinates, element -> vertex
 // arrays, and one motion class per vertex. `Element` supplies the energy and

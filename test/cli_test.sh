@@ -73,15 +73,60 @@ for i, (x, y) in enumerate(zip(a, b)):
     if i in coords and (i - iv - 2) % 4 != 3:
         continue
     assert x == y, (i, x, y)
-# The jittered centre moved, the boundary did not.
+# The jittered centre moved; boundary vertices slid on the cube's faces
+# (the coordinates that put them there are kept exactly) and its edges;
+# the cube's corners stay.
 va = [list(map(float, a[iv + 2 + 4 * v: iv + 5 + 4 * v])) for v in range(n)]
 vb = [list(map(float, b[iv + 2 + 4 * v: iv + 5 + 4 * v])) for v in range(n)]
 assert va[13] != vb[13]
-assert all(va[v] == vb[v] for v in range(n) if v != 13)
+for v in range(n):
+    on = [c for c in range(3) if va[v][c] in (0.0, 2.0)]
+    assert all(vb[v][c] == va[v][c] for c in on), (v, va[v], vb[v])
+    if len(on) == 3: assert va[v] == vb[v]
 r = json.load(open("report.json"))
+assert r["fixed_boundary"] is False
 assert r["after"]["min_dihedral_angle"] > r["before"]["min_dihedral_angle"]
 assert r["after"]["inverted_or_flat"] == 0
 assert len(r["history"]) >= 2 and r["history"][0]["iteration"] == 0
+assert r["max_distance_to_input_boundary_relative"] <= 1e-6
+assert r["max_relative_volume_change"] < 1e-3
+assert r["vertices"] == {"free": 1, "surface": 6, "curve": 12, "fixed": 8}, r["vertices"]
+PY
+# --fixed-boundary: only the centre moves.
+"$vmo" optimize cube.mesh -o fixed.mesh --fixed-boundary > /dev/null 2>&1
+python3 - <<'PY' && ok || bad "--fixed-boundary moved a boundary vertex"
+def verts(path):
+    t = [w for l in open(path) for w in l.split('#')[0].split()]
+    iv = t.index("Vertices"); n = int(t[iv + 1])
+    return [t[iv + 2 + 4 * v: iv + 5 + 4 * v] for v in range(n)]
+a, b = verts("cube.mesh"), verts("fixed.mesh")
+assert a[13] != b[13] and all(a[v] == b[v] for v in range(len(a)) if v != 13)
+PY
+# Corners and RequiredVertices stay; an Edges section marks a feature curve:
+# a vertex on it moves only along it.
+python3 - <<'PY'
+t = open("cube.mesh").read()
+# The face centre (1, 1, 0) is vertex 13; mark the chain 10-13-16 (x = 1, z = 0)
+# as a curve: 13 slides along it, 10 and 16 (where it meets the cube's edges)
+# become corners. Vertex 11, the face centre (1, 0, 1), is required.
+t = t.replace("Triangles\n", "Edges\n2\n10 13 1\n13 16 1\nRequiredVertices\n1\n11\nTriangles\n")
+open("marked.mesh", "w").write(t)
+PY
+if "$vmo" optimize marked.mesh -o marked-out.mesh --report marked.json > /dev/null 2> err.txt; then ok; else bad "optimize marked: $(cat err.txt)"; fi
+python3 - <<'PY' && ok || bad "Edges / RequiredVertices not honoured"
+import json
+def verts(path):
+    t = [w for l in open(path) for w in l.split('#')[0].split()]
+    iv = t.index("Vertices"); n = int(t[iv + 1])
+    return [list(map(float, t[iv + 2 + 4 * v: iv + 5 + 4 * v])) for v in range(n)]
+a, b = verts("marked.mesh"), verts("marked-out.mesh")
+assert b[12][0] == a[12][0] and b[12][2] == a[12][2], (a[12], b[12])  # along x = 1, z = 0
+assert b[9] == a[9] and b[15] == a[15]                                   # new corners
+assert b[10] == a[10]                                                    # RequiredVertices
+r = json.load(open("marked.json"))
+assert r["vertices"] == {"free": 1, "surface": 4, "curve": 11, "fixed": 11}, r["vertices"]
+text = open("marked-out.mesh").read()
+assert "Edges" in text and "RequiredVertices" in text
 PY
 for flag in --conformal --isometric "--mu 0.3" --fixed-boundary "--threads 1" "--time-limit 10"; do
   # shellcheck disable=SC2086

@@ -12,6 +12,7 @@
 #endif
 
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -339,7 +340,8 @@ static void test_lattice_optimization()
 }
 
 // Sliding boundary on a cube: vertices inside a face slide in its plane,
-// vertices on the cube's edges (features at 90 degrees) and corners stay.
+// vertices on the cube's edges (features at 90 degrees) slide along them,
+// corners stay, the volume is kept.
 static void test_sliding_boundary_on_a_cube()
 {
   const int n = 6;
@@ -369,26 +371,190 @@ static void test_sliding_boundary_on_a_cube()
     m.points, m.tets, VMO::parameters::fixed_boundary(false).number_of_iterations(10));
   CHECK(count_invalid(m) == 0);
   CHECK(r.max_distance_to_input_boundary < 1e-12);
-  bool in_plane = true, features_kept = true, face_vertices_moved = false;
+  bool in_plane = true, on_edge = true, corners_kept = true, face_vertices_moved = false, edge_vertices_moved = false;
   for(std::size_t v = 0; v < m.points.size(); ++v)
   {
     int faces = 0;
     for(int c = 0; c < 3; ++c) faces += on_face(start[v][c]);
-    if(faces >= 2 && m.points[v] != start[v]) features_kept = false;
-    if(faces == 1)
-    {
-      for(int c = 0; c < 3; ++c)
-        if(on_face(start[v][c]) && m.points[v][c] != start[v][c]) in_plane = false;
-      if(m.points[v] != start[v]) face_vertices_moved = true;
-    }
+    if(faces == 3 && m.points[v] != start[v]) corners_kept = false;
+    if(faces == 0) continue;
+    // The coordinates that put v on the cube's faces stay exactly.
+    for(int c = 0; c < 3; ++c)
+      if(on_face(start[v][c]) && m.points[v][c] != start[v][c]) (faces == 1 ? in_plane : on_edge) = false;
+    if(faces == 1 && m.points[v] != start[v]) face_vertices_moved = true;
+    if(faces == 2 && m.points[v] != start[v]) edge_vertices_moved = true;
   }
   CHECK(in_plane);
-  CHECK(features_kept);
+  CHECK(on_edge);
+  CHECK(corners_kept);
   CHECK(face_vertices_moved);
+  CHECK(edge_vertices_moved);
+  CHECK(r.surface_vertices > 0 && r.curve_vertices > 0 && r.fixed_vertices >= 8);
+  CHECK(r.subdomain_volumes.size() == 1 && r.max_relative_volume_change() < 1e-12);
   const auto q_fixed = VMO::tetrahedral_mesh_quality(fixed.points, fixed.tets);
   const auto q_slide = VMO::tetrahedral_mesh_quality(m.points, m.tets);
   CHECK_MSG(q_slide.min_dihedral_angle > q_fixed.min_dihedral_angle, "min dihedral: fixed %.2f, sliding %.2f",
             q_fixed.min_dihedral_angle, q_slide.min_dihedral_angle);
+}
+
+// The 3x3 symmetric eigen-solver behind the normal tensor: A v = lambda v,
+// unit vectors, decreasing values.
+static void test_symmetric_eigen()
+{
+  double worst = 0;
+  bool ordered = true;
+  for(int trial = 0; trial < 200; ++trial)
+  {
+    Sym3 a{uniform(-1, 1), uniform(-1, 1), uniform(-1, 1), uniform(-1, 1), uniform(-1, 1), uniform(-1, 1)};
+    if(trial % 3 == 0) a = Sym3{0, 0, 0, 0, 0, 0}, add_outer(a, 1.0, Vec3{uniform(-1, 1), uniform(-1, 1), 1}); // rank 1
+    double lambda[3];
+    Vec3 v[3];
+    symmetric_eigen(a, lambda, v);
+    ordered = ordered && lambda[0] >= lambda[1] && lambda[1] >= lambda[2];
+    for(int i = 0; i < 3; ++i)
+    {
+      const Vec3 r = multiply(a, v[i]) - lambda[i] * v[i];
+      worst = std::max({worst, std::sqrt(squared_length(r)), std::abs(squared_length(v[i]) - 1)});
+    }
+  }
+  CHECK(ordered);
+  CHECK_MSG(worst < 1e-10, "eigen residual %g", worst);
+}
+
+// Vertex classes on a cone: a steep apex is a corner by the normal tensor
+// even though no edge is sharp; a flat apex is a surface vertex; the border
+// of the open cone is a feature curve.
+static void test_boundary_classes_on_a_cone()
+{
+  for(double height : {1.0, 0.15})
+  {
+    const int sides = 16;
+    std::vector<Vec3> points{{0, 0, height}};
+    Boundary_description d;
+    for(int i = 0; i < sides; ++i)
+    {
+      const double a = 2 * 3.14159265358979323846 * i / sides;
+      points.push_back({std::cos(a), std::sin(a), 0});
+      d.faces.push_back({0, std::uint32_t(1 + i), std::uint32_t(1 + (i + 1) % sides)});
+    }
+    std::vector<std::uint8_t> motion(points.size(), 3);
+    Boundary_geometry g(points, d, motion);
+    CHECK(g.vertex_class(0) == (height > 0.5 ? Boundary_geometry::CORNER : Boundary_geometry::SURFACE));
+    CHECK(motion[0] == (height > 0.5 ? 0 : 2));
+    bool ring_on_curve = true;
+    for(int i = 1; i <= sides; ++i) ring_on_curve = ring_on_curve && g.vertex_class(i) == Boundary_geometry::CURVE && motion[i] == 1;
+    CHECK(ring_on_curve);
+    CHECK(g.number_of_curves() == 1);
+    // A ring vertex projects back onto the ring's polyline, with its tangent.
+    Vec3 frame;
+    const Vec3 q = g.closest_point(1, Vec3{1.2, 0.05, 0.3}, frame);
+    CHECK(std::abs(q[2]) < 1e-15 && std::abs(frame[2]) < 1e-15 && std::abs(squared_length(frame) - 1) < 1e-12);
+  }
+}
+
+// Two subdomains in a cube (x below and above the middle): the interface
+// slides in its plane, each subdomain keeps its volume.
+static void test_interface_between_subdomains()
+{
+  const int n = 6;
+  Lattice m = jittered_lattice(n, 0.4);
+  std::vector<int> label(m.tets.size());
+  for(std::size_t t = 0; t < m.tets.size(); ++t)
+  {
+    double cx = 0;
+    for(int v : m.tets[t]) cx += m.points[v][0] / 4;
+    label[t] = cx < n / 2.0 ? 1 : 2;
+  }
+  // Put the interface vertices back on the plane x = n/2 (the lattice jitter moved them).
+  std::vector<char> on_interface(m.points.size(), 0);
+  {
+    std::vector<char> in1(m.points.size(), 0), in2(m.points.size(), 0);
+    for(std::size_t t = 0; t < m.tets.size(); ++t)
+      for(int v : m.tets[t]) (label[t] == 1 ? in1 : in2)[v] = 1;
+    for(std::size_t v = 0; v < m.points.size(); ++v) on_interface[v] = in1[v] && in2[v];
+  }
+  Lattice lattice = jittered_lattice(n, 0.0);
+  for(std::size_t v = 0; v < m.points.size(); ++v)
+    if(on_interface[v]) m.points[v] = lattice.points[v];
+  CHECK(count_invalid(m) == 0);
+  const auto start = m.points;
+  const VMO::Optimization_result r = VMO::optimize_tetrahedral_mesh(
+    m.points, m.tets, VMO::parameters::fixed_boundary(false).tetrahedron_subdomains(std::cref(label)).number_of_iterations(10));
+  CHECK(count_invalid(m) == 0);
+  bool in_plane = true, interface_moved = false;
+  for(std::size_t v = 0; v < m.points.size(); ++v)
+    if(on_interface[v])
+    {
+      in_plane = in_plane && m.points[v][0] == start[v][0];
+      interface_moved = interface_moved || m.points[v] != start[v];
+    }
+  CHECK(in_plane);
+  CHECK(interface_moved);
+  CHECK(r.subdomain_volumes.size() == 2);
+  CHECK_MSG(r.max_relative_volume_change() < 1e-12, "volume change %g", r.max_relative_volume_change());
+}
+
+// Sizing: with the size energy alone (mu = 0) and one edge length for the
+// whole mesh, element volumes become more uniform than with sizes from the
+// neighbours; a field that grows with x makes the elements on the right
+// larger than with a uniform size. Bad sizes are refused.
+static void test_sizing_field()
+{
+  auto volumes = [](const Lattice& m) {
+    std::vector<double> v;
+    for(const auto& t : m.tets)
+    {
+      const Vec3 x[4] = {m.points[t[0]], m.points[t[1]], m.points[t[2]], m.points[t[3]]};
+      v.push_back(Tetrahedron_element::signed_measure(x) / 6);
+    }
+    return v;
+  };
+  auto spread = [](const std::vector<double>& v) {
+    double mean = 0, var = 0;
+    for(double x : v) mean += x / v.size();
+    for(double x : v) var += (x - mean) * (x - mean) / v.size();
+    return std::sqrt(var) / mean;
+  };
+  auto right_over_left = [](const Lattice& m, const std::vector<double>& vol) {
+    double l = 0, r = 0;
+    for(std::size_t t = 0; t < m.tets.size(); ++t)
+    {
+      double cx = 0;
+      for(int v : m.tets[t]) cx += m.points[v][0] / 4;
+      (cx < 3 ? l : r) += vol[t];
+    }
+    return r / l;
+  };
+  const Lattice start = jittered_lattice(6, 0.4);
+  Lattice neighbours = start, uniform_size = start, growing = start;
+  // The guard would refuse any move that trades angles for sizes.
+  auto base = VMO::parameters::mu(0.0).convergence_tolerance(0.0).worst_element_guard(false);
+  VMO::optimize_tetrahedral_mesh(neighbours.points, neighbours.tets, base.number_of_iterations(20));
+  VMO::optimize_tetrahedral_mesh(uniform_size.points, uniform_size.tets,
+                                 base.sizing_field(VMO::Uniform_size()).number_of_iterations(20));
+  VMO::optimize_tetrahedral_mesh(growing.points, growing.tets,
+                                 base.sizing_field([](const std::array<double, 3>& p) { return 0.6 + 0.3 * p[0]; })
+                                   .number_of_iterations(20));
+  CHECK(count_invalid(neighbours) == 0 && count_invalid(uniform_size) == 0 && count_invalid(growing) == 0);
+  const double s_start = spread(volumes(start)), s_uniform = spread(volumes(uniform_size));
+  CHECK_MSG(s_uniform < 0.8 * s_start, "volume spread: start %.3f, uniform size %.3f", s_start, s_uniform);
+  const double r_uniform = right_over_left(uniform_size, volumes(uniform_size));
+  const double r_growing = right_over_left(growing, volumes(growing));
+  CHECK_MSG(r_growing > r_uniform + 0.01, "right/left volume: uniform %.3f, growing field %.3f", r_uniform, r_growing);
+  bool thrown = false;
+  Lattice m = start;
+  try { VMO::optimize_tetrahedral_mesh(m.points, m.tets, VMO::parameters::mu(0.5).sizing_field(-1.0)); }
+  catch(const std::invalid_argument&) { thrown = true; }
+  CHECK(thrown);
+  thrown = false;
+  try
+  {
+    VMO::optimize_tetrahedral_mesh(m.points, m.tets,
+                                   VMO::parameters::mu(0.5).sizing_field([](const std::array<double, 3>&) { return 0.0; }));
+  }
+  catch(const std::invalid_argument&) { thrown = true; }
+  CHECK(thrown);
+  CHECK(m.points == start.points);
 }
 
 static void test_laplacian_rule_keeps_validity()
@@ -493,6 +659,10 @@ int main()
   test_lattice_optimization();
   test_laplacian_rule_keeps_validity();
   test_sliding_boundary_on_a_cube();
+  test_symmetric_eigen();
+  test_boundary_classes_on_a_cone();
+  test_interface_between_subdomains();
+  test_sizing_field();
   test_constrained_vertices_stay();
   test_parameter_orders();
   test_bad_input_is_rejected();

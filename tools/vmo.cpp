@@ -13,7 +13,10 @@
 #include <tbb/global_control.h>
 #endif
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <functional>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -40,12 +43,17 @@ struct Usage_error : std::runtime_error
 const char* usage_text =
   "usage:\n"
   "  vmo optimize IN.mesh -o OUT.mesh [--conformal | --isometric | --mu M] [--iterations N]\n"
-  "               [--time-limit S] [--fixed-boundary] [--threads T] [--report REPORT.json]\n"
+  "               [--time-limit S] [--fixed-boundary] [--feature-angle A] [--no-projection]\n"
+  "               [--surface-tolerance D] [--volume-tolerance F] [--sizing neighbours|uniform|H]\n"
+  "               [--threads T] [--report REPORT.json]\n"
   "  vmo quality IN.mesh [--json]\n"
   "  vmo mesh SURFACE.off -o OUT.mesh [--size H] [--tetgen] [--fill-holes]\n"
   "  vmo demo [DIR]\n"
-  "Meshes are ASCII MEDIT files. In this version every boundary vertex stays fixed\n"
-  "(--fixed-boundary is the only mode and may be given explicitly).\n";
+  "Meshes are ASCII MEDIT files. By default boundary vertices slide on the input\n"
+  "boundary: patches from the references of the Triangles and edges sharper than\n"
+  "the feature angle (default 60 degrees), feature curves from patch borders and\n"
+  "the Edges section; Corners and RequiredVertices stay. --fixed-boundary keeps\n"
+  "every boundary vertex in place.\n";
 
 // ---------------------------------------------------------------- input
 
@@ -188,17 +196,54 @@ struct Optimize_options
   int iterations = 10;
   double time_limit = 0;
   int threads = 0;
+  bool fixed_boundary = false;
+  bool project = true;
+  double feature_angle = 60;
+  double surface_tolerance = 0;   // absolute distance
+  double volume_tolerance = 1e-3; // relative
+  std::string sizing = "neighbours"; // or "uniform", or an edge length
 };
 
 struct Optimize_outcome
 {
   VMO::Tetrahedral_mesh_quality before, after, before_movable, after_movable;
   VMO::Optimization_result result;
+  std::size_t caps = 0; // tetrahedra with two or more faces on the boundary
+  double diagonal = 0;  // of the bounding box
   double seconds = 0;
 };
 
+// Tetrahedra with two or more boundary faces: with the boundary kept on the
+// input surface, their shape is set by the surface, not by vertex motion.
+std::size_t count_caps(const std::vector<std::array<int, 4>>& tets)
+{
+  std::vector<std::array<std::uint32_t, 4>> t(tets.size());
+  for(std::size_t i = 0; i < tets.size(); ++i)
+    for(int k = 0; k < 4; ++k) t[i][k] = std::uint32_t(tets[i][k]);
+  const auto faces = VMO::internal::boundary_faces(t);
+  std::vector<std::array<std::uint32_t, 3>> sorted(faces);
+  for(auto& f : sorted) std::sort(f.begin(), f.end());
+  std::sort(sorted.begin(), sorted.end());
+  std::size_t caps = 0;
+  for(const auto& c : t)
+  {
+    int on_boundary = 0;
+    for(int k = 0; k < 4; ++k)
+    {
+      std::array<std::uint32_t, 3> f;
+      int m = 0;
+      for(int j = 0; j < 4; ++j)
+        if(j != k) f[m++] = c[j];
+      std::sort(f.begin(), f.end());
+      on_boundary += std::binary_search(sorted.begin(), sorted.end(), f);
+    }
+    caps += on_boundary >= 2;
+  }
+  return caps;
+}
+
 // Runs the optimizer on an oriented mesh in place; reports quality on all
-// tetrahedra and on those with a vertex that may move.
+// tetrahedra and on those with a vertex off the boundary.
 Optimize_outcome optimize_in_place(Medit_mesh& mesh, const std::vector<std::array<int, 4>>& tets,
                                    const Optimize_options& o, bool progress)
 {
@@ -211,6 +256,23 @@ Optimize_outcome optimize_in_place(Medit_mesh& mesh, const std::vector<std::arra
   auto is_movable = [&](std::size_t t) { return movable[t] != 0; };
   r.before = VMO::tetrahedral_mesh_quality(mesh.vertices, tets);
   r.before_movable = VMO::tetrahedral_mesh_quality(mesh.vertices, tets, is_movable);
+  r.caps = count_caps(tets);
+  std::array<double, 3> lo = mesh.vertices.front(), hi = mesh.vertices.front();
+  for(const auto& p : mesh.vertices)
+    for(int c = 0; c < 3; ++c) { lo[c] = std::min(lo[c], p[c]); hi[c] = std::max(hi[c], p[c]); }
+  r.diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+
+  // What the file says about the boundary: triangle references (patches),
+  // edges (feature curves), tetrahedron references (subdomains), corners.
+  std::vector<std::array<int, 4>> triangles(mesh.triangles.size());
+  for(std::size_t i = 0; i < triangles.size(); ++i)
+    triangles[i] = {mesh.triangles[i][0], mesh.triangles[i][1], mesh.triangles[i][2], mesh.triangle_references[i]};
+  std::vector<std::array<int, 3>> edges(mesh.edges.size());
+  for(std::size_t i = 0; i < edges.size(); ++i) edges[i] = {mesh.edges[i][0], mesh.edges[i][1], mesh.edge_references[i]};
+  std::vector<char> constrained(mesh.vertices.size(), 0);
+  for(int v : mesh.corners) constrained[v] = 1;
+  for(int v : mesh.required_vertices) constrained[v] = 1;
+
   auto callback = [&](const VMO::Iteration_report& it) {
     if(progress)
     {
@@ -220,11 +282,25 @@ Optimize_outcome optimize_in_place(Medit_mesh& mesh, const std::vector<std::arra
     }
     return true;
   };
+  auto np = VMO::parameters::mu(o.mu)
+              .fixed_boundary(o.fixed_boundary)
+              .feature_angle(o.feature_angle)
+              .boundary_triangles(std::cref(triangles))
+              .feature_edges(std::cref(edges))
+              .tetrahedron_subdomains(std::cref(mesh.tetrahedron_references))
+              .surface_tolerance(o.surface_tolerance)
+              .volume_tolerance(o.volume_tolerance)
+              .iteration_callback(callback)
+              .number_of_iterations(o.iterations)
+              .maximum_running_time(o.time_limit)
+              .do_project(o.project)
+              .vertex_is_constrained_map(CGAL::make_property_map(constrained));
   const auto start = std::chrono::steady_clock::now();
-  r.result = VMO::optimize_tetrahedral_mesh(
-    mesh.vertices, tets,
-    VMO::parameters::mu(o.mu).iteration_callback(callback).number_of_iterations(o.iterations).maximum_running_time(
-      o.time_limit));
+  if(o.sizing == "neighbours") r.result = VMO::optimize_tetrahedral_mesh(mesh.vertices, tets, np);
+  else if(o.sizing == "uniform")
+    r.result = VMO::optimize_tetrahedral_mesh(mesh.vertices, tets, VMO::parameters::sizing_field(VMO::Uniform_size(), np));
+  else
+    r.result = VMO::optimize_tetrahedral_mesh(mesh.vertices, tets, VMO::parameters::sizing_field(std::stod(o.sizing), np));
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if(progress) std::fprintf(stderr, "\n");
   r.after = VMO::tetrahedral_mesh_quality(mesh.vertices, tets);
@@ -236,14 +312,32 @@ std::string json_report(const Optimize_options& o, const Optimize_outcome& r)
 {
   std::ostringstream j;
   j.precision(10);
+  const auto& res = r.result;
   j << "{\n  \"input\": \"" << o.input << "\",\n  \"output\": \"" << o.output << "\",\n  \"mu\": " << o.mu
-    << ",\n  \"iterations_requested\": " << o.iterations << ",\n  \"fixed_boundary\": true,\n  \"return_code\": \""
-    << code_name(r.result.code) << "\",\n  \"seconds\": " << r.seconds << ",\n  \"before\": " << json_quality(r.before)
-    << ",\n  \"after\": " << json_quality(r.after) << ",\n  \"before_movable\": " << json_quality(r.before_movable)
-    << ",\n  \"after_movable\": " << json_quality(r.after_movable) << ",\n  \"history\": [";
-  for(std::size_t i = 0; i < r.result.history.size(); ++i)
+    << ",\n  \"iterations_requested\": " << o.iterations << ",\n  \"fixed_boundary\": "
+    << (o.fixed_boundary ? "true" : "false") << ",\n  \"projection\": " << (o.project ? "true" : "false")
+    << ",\n  \"feature_angle\": " << o.feature_angle << ",\n  \"surface_tolerance\": " << o.surface_tolerance
+    << ",\n  \"volume_tolerance\": " << o.volume_tolerance << ",\n  \"sizing\": \"" << o.sizing
+    << "\",\n  \"return_code\": \"" << code_name(res.code) << "\",\n  \"seconds\": " << r.seconds
+    << ",\n  \"vertices\": {\"free\": " << res.free_vertices << ", \"surface\": " << res.surface_vertices
+    << ", \"curve\": " << res.curve_vertices << ", \"fixed\": " << res.fixed_vertices << "}"
+    << ",\n  \"caps\": " << r.caps << ",\n  \"bounding_box_diagonal\": " << r.diagonal
+    << ",\n  \"max_distance_to_input_boundary\": " << res.max_distance_to_input_boundary
+    << ",\n  \"max_distance_to_input_boundary_relative\": "
+    << (r.diagonal > 0 ? res.max_distance_to_input_boundary / r.diagonal : 0.0)
+    << ",\n  \"max_relative_volume_change\": " << res.max_relative_volume_change() << ",\n  \"subdomain_volumes\": [";
+  for(std::size_t i = 0; i < res.subdomain_volumes.size(); ++i)
   {
-    const auto& h = r.result.history[i];
+    const auto& s = res.subdomain_volumes[i];
+    j << (i ? ", " : "") << "{\"reference\": " << s.label << ", \"before\": " << s.before << ", \"after\": " << s.after
+      << "}";
+  }
+  j << "],\n  \"before\": " << json_quality(r.before) << ",\n  \"after\": " << json_quality(r.after)
+    << ",\n  \"before_movable\": " << json_quality(r.before_movable)
+    << ",\n  \"after_movable\": " << json_quality(r.after_movable) << ",\n  \"history\": [";
+  for(std::size_t i = 0; i < res.history.size(); ++i)
+  {
+    const auto& h = res.history[i];
     j << (i ? ",\n    " : "\n    ") << "{\"iteration\": " << h.iteration << ", \"energy\": " << h.energy
       << ", \"min_dihedral_angle\": " << h.min_angle << ", \"max_dihedral_angle\": " << h.max_angle
       << ", \"moved_vertices\": " << h.moved_vertices << ", \"seconds\": " << h.seconds << "}";
@@ -312,7 +406,29 @@ int run_optimize(Arguments args)
       o.time_limit = parse_number(s, args.value(s));
       if(o.time_limit < 0) throw Usage_error("--time-limit must not be negative");
     }
-    else if(s == "--fixed-boundary") {}
+    else if(s == "--fixed-boundary") o.fixed_boundary = true;
+    else if(s == "--no-projection") o.project = false;
+    else if(s == "--surface-tolerance")
+    {
+      o.surface_tolerance = parse_number(s, args.value(s));
+      if(o.surface_tolerance < 0) throw Usage_error("--surface-tolerance must not be negative");
+    }
+    else if(s == "--volume-tolerance")
+    {
+      o.volume_tolerance = parse_number(s, args.value(s));
+      if(o.volume_tolerance < 0) throw Usage_error("--volume-tolerance must not be negative");
+    }
+    else if(s == "--feature-angle")
+    {
+      o.feature_angle = parse_number(s, args.value(s));
+      if(!(o.feature_angle > 0 && o.feature_angle <= 180)) throw Usage_error("--feature-angle must lie in (0, 180]");
+    }
+    else if(s == "--sizing")
+    {
+      o.sizing = args.value(s);
+      if(o.sizing != "neighbours" && o.sizing != "uniform" && !(parse_number(s, o.sizing) > 0))
+        throw Usage_error("--sizing expects neighbours, uniform or a positive edge length, got '" + o.sizing + "'");
+    }
     else if(s == "--threads") o.threads = parse_integer(s, args.value(s));
     else if(s == "--report") o.report = args.value(s);
     else if(!s.empty() && s[0] == '-') throw Usage_error("unknown option '" + s + "'");
@@ -337,6 +453,12 @@ int run_optimize(Arguments args)
               int(r.result.history.size()) - 1, code_name(r.result.code), r.seconds);
   std::printf("min dihedral %.2f -> %.2f, max dihedral %.2f -> %.2f\n", r.before.min_dihedral_angle,
               r.after.min_dihedral_angle, r.before.max_dihedral_angle, r.after.max_dihedral_angle);
+  if(!o.fixed_boundary)
+    std::printf("boundary: %zu surface, %zu curve, %zu fixed vertices; largest distance to the input %.3g "
+                "(%.2g of the diagonal); largest subdomain volume change %.3g%%\n",
+                r.result.surface_vertices, r.result.curve_vertices, r.result.fixed_vertices,
+                r.result.max_distance_to_input_boundary, r.diagonal > 0 ? r.result.max_distance_to_input_boundary / r.diagonal : 0.0,
+                100 * r.result.max_relative_volume_change());
   return 0;
 }
 
@@ -355,8 +477,18 @@ int run_quality(Arguments args)
   if(input.empty()) throw Usage_error("missing input mesh");
   const Tetrahedral_input in = read_tetrahedral_mesh(input);
   const auto q = VMO::tetrahedral_mesh_quality(in.mesh.vertices, in.tets);
-  if(json) std::cout << json_quality(q) << "\n";
-  else print_quality(std::cout, q);
+  const std::size_t caps = count_caps(in.tets);
+  if(json)
+  {
+    std::string text = json_quality(q);
+    text.insert(text.size() - 1, ", \"caps\": " + std::to_string(caps));
+    std::cout << text << "\n";
+  }
+  else
+  {
+    print_quality(std::cout, q);
+    std::cout << "caps (2+ faces on the boundary) " << caps << "\n";
+  }
   return 0;
 }
 
@@ -454,7 +586,8 @@ int run_demo(Arguments args)
   o.output = out_file;
   o.report = dir + "/hand-report.json";
   Medit_mesh optimized = raw;
-  std::printf("optimizing %zu tetrahedra (conformal, 10 iterations, fixed boundary)...\n", raw.tetrahedra.size());
+  std::printf("optimizing %zu tetrahedra (conformal, 10 iterations, boundary sliding on the input surface)...\n",
+              raw.tetrahedra.size());
   std::fflush(stdout);
   const Optimize_outcome r = optimize_in_place(optimized, optimized.tetrahedra, o, ::isatty(2));
   VMO::IO::write_medit_atomically(out_file, optimized);

@@ -17,6 +17,7 @@
 #include <iterator>
 #include <map>
 #include <memory>
+#include <stdexcept>
 #include <unordered_map>
 #include <vector>
 
@@ -30,9 +31,12 @@ namespace CGAL {
 /// The elements are the cells in the complex. Vertices of dimension 3 (inside
 /// a subdomain) move. With `fixed_boundary(false)`, vertices of dimension 2
 /// slide on the facets in the complex of their surface patch (the input
-/// surface as it was; interfaces between subdomains too), each projected back
-/// after every move; a vertex on several patches stays. Vertices on curves
-/// and corners (dimension < 2), on the convex hull of the triangulation, and
+/// surface as it was; interfaces between subdomains too), vertices of
+/// dimension 1 along the edges in the complex of their curve, each projected
+/// back after every move (unless `do_project(false)`); corners (dimension 0)
+/// stay, and so do vertices the normal-tensor test of
+/// internal/boundary_geometry.h finds at a sharp point (`feature_angle`,
+/// default 60 degrees). Vertices on the convex hull of the triangulation and
 /// vertices with `get(vertex_is_constrained_map, v)` true always stay.
 ///
 /// Moving vertices breaks the Delaunay (regular) property of the
@@ -92,12 +96,15 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
   std::vector<Vertex_handle> hull;
   if(tr.dimension() == 3) tr.adjacent_vertices(tr.infinite_vertex(), std::back_inserter(hull));
   const bool fixed = choose_parameter(get_parameter(np, VMO::internal_np::fixed_boundary), true);
+  const bool project = choose_parameter(get_parameter(np, internal_np::do_project), true);
+  const double feature_angle = choose_parameter(get_parameter(np, VMO::internal_np::feature_angle), 60.0);
+  if(!(feature_angle > 0 && feature_angle <= 180)) throw std::invalid_argument("feature_angle must lie in (0, 180]");
   std::vector<std::uint8_t> motion(handles.size(), 0);
   for(std::size_t i = 0; i < handles.size(); ++i)
   {
     const Vertex_handle v = handles[i];
     const int dimension = c3t3.in_dimension(v);
-    if((dimension == 3 || (dimension == 2 && !fixed)) && !get(constrained, v)) motion[i] = 3;
+    if((dimension == 3 || (dimension >= 1 && !fixed)) && !get(constrained, v)) motion[i] = 3;
   }
   for(Vertex_handle v : hull) motion[index.at(v)] = 0;
 
@@ -106,31 +113,70 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
   std::vector<Vec3>().swap(x);
   std::vector<Kernel::Element_vertices>().swap(elements);
   // Sliding: the facets in the complex are the input surface, one patch per
-  // surface patch index (interfaces between subdomains included); vertices
-  // on curves and corners (dimension < 2) stay.
-  std::unique_ptr<VMO::internal::Boundary_surface> surface;
+  // surface patch index (interfaces between subdomains included), the edges
+  // in the complex the input curves, one per curve index; vertices of
+  // dimension 0 are corners. CGAL's data decides: no sharp-edge detection.
+  std::unique_ptr<VMO::internal::Boundary_geometry> geometry;
   VMO::internal::Boundary_motion sliding;
   if(!fixed)
   {
-    VMO::internal::Boundary_patches patches;
-    std::map<typename C3T3::Surface_patch_index, int> patch_number;
+    VMO::internal::Boundary_description boundary;
+    boundary.feature_angle = feature_angle;
+    boundary.detect_feature_edges = false;
+    boundary.project = project;
+    boundary.surface_tolerance = choose_parameter(get_parameter(np, VMO::internal_np::surface_tolerance), 0.0);
+    boundary.volume_tolerance = choose_parameter(get_parameter(np, VMO::internal_np::volume_tolerance), 1e-3);
+    if(!(boundary.surface_tolerance >= 0)) throw std::invalid_argument("surface_tolerance must not be negative");
+    if(!(boundary.volume_tolerance >= 0)) throw std::invalid_argument("volume_tolerance must not be negative");
+    for(std::size_t e = 0; e < mesh.number_of_energy_elements; ++e)
+    {
+      const auto& c = mesh.elements[e];
+      const Vec3 p[4] = {mesh.points[c[0]], mesh.points[c[1]], mesh.points[c[2]], mesh.points[c[3]]};
+      boundary.reference_volume += VMO::internal::Tetrahedron_element::signed_measure(p) / 6;
+    }
+    std::map<typename C3T3::Surface_patch_index, long long> patch_number;
     for(auto f = c3t3.facets_in_complex_begin(); f != c3t3.facets_in_complex_end(); ++f)
     {
+      // Orient the facet out of its cell in the complex (of the smaller
+      // subdomain index, for an interface), so the enclosed volume is measured.
+      auto c = f->first;
+      int i = f->second;
+      const auto mirror = c->neighbor(i);
+      if(!c3t3.is_in_complex(c) && !c3t3.is_in_complex(mirror)) continue; // bounds no element
+      if(!c3t3.is_in_complex(c) ||
+         (c3t3.is_in_complex(mirror) && c3t3.subdomain_index(mirror) < c3t3.subdomain_index(c)))
+      {
+        i = mirror->index(c);
+        c = mirror;
+      }
+      const int* p = VMO::internal::Tetrahedron_element::relabel(i);
       std::array<std::uint32_t, 3> t;
-      int k = 0;
-      for(int j = 0; j < 4; ++j)
-        if(j != f->second) t[k++] = mesh.position_of[index.at(f->first->vertex(j))];
-      patches.faces.push_back(t);
-      const auto it = patch_number.emplace(c3t3.surface_patch_index(*f), int(patch_number.size())).first;
-      patches.face_patch.push_back(it->second);
+      for(int k = 0; k < 3; ++k) t[k] = mesh.position_of[index.at(c->vertex(p[k + 1]))];
+      boundary.faces.push_back(t);
+      const auto it = patch_number.emplace(c3t3.surface_patch_index(*f), (long long)patch_number.size()).first;
+      boundary.face_label.push_back(it->second);
     }
-    patches.on_feature.assign(handles.size(), 0);
+    std::map<typename C3T3::Curve_index, long long> curve_number;
+    for(auto e = c3t3.edges_in_complex_begin(); e != c3t3.edges_in_complex_end(); ++e)
+    {
+      const auto c = e->first;
+      boundary.marked_edges.push_back({mesh.position_of[index.at(c->vertex(e->second))],
+                                       mesh.position_of[index.at(c->vertex(e->third))]});
+      const auto it = curve_number.emplace(c3t3.curve_index(*e), (long long)curve_number.size()).first;
+      boundary.edge_label.push_back(it->second);
+    }
+    boundary.corner.assign(handles.size(), 0);
     for(std::size_t i = 0; i < handles.size(); ++i)
-      if(c3t3.in_dimension(handles[i]) < 2) patches.on_feature[mesh.position_of[i]] = 1;
-    surface = std::make_unique<VMO::internal::Boundary_surface>(mesh.points, patches, mesh.motion);
-    sliding.frames = surface->frames();
-    const VMO::internal::Boundary_surface* s = surface.get();
-    sliding.project = [s](std::uint32_t v, const Vec3& p, Vec3& frame) { return s->project(v, p, frame); };
+      if(c3t3.in_dimension(handles[i]) == 0) boundary.corner[mesh.position_of[i]] = 1;
+    // Spend the volume budget where it buys quality.
+    boundary.budget_weight = VMO::internal::vertices_of_bad_tetrahedra(mesh.points, mesh.elements,
+                                                                       mesh.number_of_energy_elements, 20, 160, 0.05f);
+    geometry = std::make_unique<VMO::internal::Boundary_geometry>(mesh.points, boundary, mesh.motion);
+    sliding.frames = geometry->frames();
+    sliding.on_geometry = geometry->on_geometry();
+    VMO::internal::Boundary_geometry* g = geometry.get();
+    sliding.project = [g](std::uint32_t v, const Vec3& p, Vec3& frame) { return g->project(v, p, frame); };
+    sliding.accept = [g](std::uint32_t v) { g->accept(v); };
   }
   Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion, fixed ? nullptr : &sliding);
   const VMO::Optimization_result result = kernel.run(options);

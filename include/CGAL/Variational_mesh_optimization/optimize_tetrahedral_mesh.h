@@ -12,6 +12,8 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <map>
+#include <type_traits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -25,51 +27,110 @@ namespace Variational_mesh_optimization {
 template <class TetRange>
 std::vector<bool> boundary_vertices(std::size_t number_of_points, const TetRange& tets)
 {
-  std::vector<std::array<std::uint32_t, 3>> faces;
-  faces.reserve(4 * tets.size());
-  for(const auto& t : tets)
-    for(int k = 0; k < 4; ++k)
-    {
-      std::array<std::uint32_t, 3> f;
-      int m = 0;
-      for(int j = 0; j < 4; ++j)
-        if(j != k) f[m++] = std::uint32_t(t[j]);
-      std::sort(f.begin(), f.end());
-      faces.push_back(f);
-    }
-  std::sort(faces.begin(), faces.end());
   std::vector<bool> on_boundary(number_of_points, false);
-  for(std::size_t i = 0; i < faces.size();)
-  {
-    std::size_t j = i + 1;
-    while(j < faces.size() && faces[j] == faces[i]) ++j;
-    if(j - i == 1)
-      for(std::uint32_t v : faces[i]) on_boundary[v] = true;
-    i = j;
-  }
+  for(const auto& f : internal::boundary_faces(tets))
+    for(std::uint32_t v : f) on_boundary[v] = true;
   return on_boundary;
 }
+
+namespace internal {
+
+// The optional ranges of the array front end, copied into plain vectors of
+// vertex indices (checked) and labels.
+template <class NamedParameters>
+void read_boundary_ranges(const NamedParameters& np, std::size_t n, std::size_t number_of_tets,
+                          std::vector<std::array<std::uint32_t, 3>>& triangles, std::vector<long long>& triangle_labels,
+                          std::vector<std::array<std::uint32_t, 2>>& edges, std::vector<long long>& edge_labels,
+                          std::vector<long long>& tet_labels, bool& has_tet_labels)
+{
+  using CGAL::parameters::get_parameter_reference;
+  auto index = [n](long long v, const char* what, std::size_t i) {
+    if(v < 0 || static_cast<unsigned long long>(v) >= n)
+      throw std::invalid_argument(std::string(what) + " " + std::to_string(i) + " refers to vertex " + std::to_string(v) +
+                                  " but there are " + std::to_string(n) + " points");
+    return std::uint32_t(v);
+  };
+  auto read_triangles = [&](const auto& range) {
+    std::size_t i = 0;
+    for(const auto& t : range)
+    {
+      triangles.push_back({index((long long)t[0], "boundary triangle", i), index((long long)t[1], "boundary triangle", i),
+                           index((long long)t[2], "boundary triangle", i)});
+      triangle_labels.push_back((long long)t[3]);
+      ++i;
+    }
+  };
+  auto read_edges = [&](const auto& range) {
+    std::size_t i = 0;
+    for(const auto& e : range)
+    {
+      edges.push_back({index((long long)e[0], "feature edge", i), index((long long)e[1], "feature edge", i)});
+      edge_labels.push_back((long long)e[2]);
+      ++i;
+    }
+  };
+  auto read_labels = [&](const auto& range) {
+    for(const auto& l : range) tet_labels.push_back((long long)l);
+    if(tet_labels.size() != number_of_tets)
+      throw std::invalid_argument("tetrahedron_subdomains has " + std::to_string(tet_labels.size()) +
+                                  " labels for " + std::to_string(number_of_tets) + " tetrahedra");
+    has_tet_labels = true;
+  };
+  auto dispatch = [](const auto& value, const auto& reader) {
+    if constexpr(!std::is_same<std::decay_t<decltype(value)>, CGAL::internal_np::Param_not_found>::value) reader(value);
+  };
+  dispatch(get_parameter_reference(np, internal_np::boundary_triangles), read_triangles);
+  dispatch(get_parameter_reference(np, internal_np::feature_edges), read_edges);
+  dispatch(get_parameter_reference(np, internal_np::tetrahedron_subdomains), read_labels);
+}
+
+template <class Elements>
+std::vector<Optimization_result::Subdomain_volume> subdomain_volumes(const std::vector<Vec3>& points,
+                                                                     const Elements& tets,
+                                                                     const std::vector<long long>& labels)
+{
+  std::vector<Optimization_result::Subdomain_volume> volumes;
+  std::map<long long, double> sum;
+  for(std::size_t t = 0; t < tets.size(); ++t)
+  {
+    const Vec3 p[4] = {points[tets[t][0]], points[tets[t][1]], points[tets[t][2]], points[tets[t][3]]};
+    sum[labels.empty() ? 0 : labels[t]] += Tetrahedron_element::signed_measure(p) / 6;
+  }
+  for(const auto& [label, v] : sum) volumes.push_back({label, v, v});
+  return volumes;
+}
+
+} // namespace internal
 
 /// Improves the tetrahedral mesh (`points`, `tets`) in place, keeping its
 /// connectivity. `points[i][0..2]` are coordinates; `tets[t][0..3]` index
 /// `points` and must be positively oriented
 /// (`CGAL::orientation(p0, p1, p2, p3) == CGAL::POSITIVE`).
 ///
-/// Vertices on the boundary of the mesh (on a face of one tetrahedron) stay
-/// in place by default. With `fixed_boundary(false)`, boundary vertices away
-/// from sharp features slide on the input boundary (each projected back onto
-/// the input faces of its patch after every move), while vertices on feature
-/// edges (`feature_angle`, default 60 degrees) and corners stay. Vertices `v`
+/// Vertices on the boundary (faces of one tetrahedron) and on internal
+/// surfaces (faces between tetrahedra of different `tetrahedron_subdomains`
+/// labels, or given `boundary_triangles`) stay in place by default. With
+/// `fixed_boundary(false)` they move with the geometry: surface vertices in
+/// their tangent plane, vertices on feature curves along the curve, corners
+/// stay (classes in internal/boundary_geometry.h: patches from
+/// `boundary_triangles` labels and the `feature_angle`, default 60 degrees,
+/// curves from `feature_edges` and patch borders). After each move they are
+/// projected back onto the input surface of their patch or the input polyline
+/// of their curve, unless `CGAL::parameters::do_project(false)`. Vertices `v`
 /// with `get(vertex_is_constrained_map, v)` true (a property map from the
 /// vertex index `std::size_t` to `bool`) always stay.
 ///
-/// Named parameters: `VMO::parameters::mu`, `convergence_tolerance`,
-/// `worst_element_guard`, `iteration_callback`, `direction_rule`, and CGAL's
-/// `number_of_iterations` (10), `maximum_running_time` (none),
-/// `vertex_is_constrained_map`, `verbose`.
+/// Named parameters: `VMO::parameters::mu`, `fixed_boundary`, `feature_angle`,
+/// `boundary_triangles`, `feature_edges`, `tetrahedron_subdomains`,
+/// `sizing_field`, `convergence_tolerance`, `worst_element_guard`,
+/// `iteration_callback`, `energy_exponent`, `polish_worst_elements`,
+/// `direction_rule`, and CGAL's `number_of_iterations` (10),
+/// `maximum_running_time` (none), `vertex_is_constrained_map`, `do_project`
+/// (true), `verbose`.
 ///
-/// Throws std::invalid_argument for an index out of range or a tetrahedron
-/// that is not positively oriented; the points are then unchanged.
+/// Throws std::invalid_argument for an index out of range, a tetrahedron that
+/// is not positively oriented or an invalid parameter; the points are then
+/// unchanged.
 template <class PointRange, class TetRange, class NamedParameters = CGAL::parameters::Default_named_parameters>
 Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange& tets,
                                               const NamedParameters& np = CGAL::parameters::default_values())
@@ -100,38 +161,75 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
   using CGAL::parameters::choose_parameter;
   using CGAL::parameters::get_parameter;
   const bool fixed = choose_parameter(get_parameter(np, internal_np::fixed_boundary), true);
+  const bool project = choose_parameter(get_parameter(np, CGAL::internal_np::do_project), true);
   const double feature_angle = choose_parameter(get_parameter(np, internal_np::feature_angle), 60.0);
-  if(!(feature_angle > 0 && feature_angle < 180)) throw std::invalid_argument("feature_angle must lie in (0, 180)");
+  if(!(feature_angle > 0 && feature_angle <= 180)) throw std::invalid_argument("feature_angle must lie in (0, 180]");
   auto constrained = choose_parameter(get_parameter(np, CGAL::internal_np::vertex_is_constrained),
                                       CGAL::Constant_property_map<std::size_t, bool>(false));
+  std::vector<std::array<std::uint32_t, 3>> triangles;
+  std::vector<std::array<std::uint32_t, 2>> edges;
+  std::vector<long long> triangle_labels, edge_labels, tet_labels;
+  bool has_tet_labels = false;
+  internal::read_boundary_ranges(np, n, tets.size(), triangles, triangle_labels, edges, edge_labels, tet_labels,
+                                 has_tet_labels);
+  internal::Boundary_description boundary = internal::tetrahedral_boundary_description(
+    elements, has_tet_labels ? &tet_labels : nullptr, triangles, triangle_labels, edges, edge_labels);
+  boundary.feature_angle = feature_angle;
+  boundary.project = project;
+  boundary.surface_tolerance = choose_parameter(get_parameter(np, internal_np::surface_tolerance), 0.0);
+  boundary.volume_tolerance = choose_parameter(get_parameter(np, internal_np::volume_tolerance), 1e-3);
+  if(!(boundary.surface_tolerance >= 0)) throw std::invalid_argument("surface_tolerance must not be negative");
+  if(!(boundary.volume_tolerance >= 0)) throw std::invalid_argument("volume_tolerance must not be negative");
+  auto volumes = internal::subdomain_volumes(x, elements, tet_labels);
+  for(const auto& s : volumes) boundary.reference_volume += s.before;
+
   std::vector<std::uint8_t> motion(n, 3);
-  if(fixed)
-  {
-    const std::vector<bool> on_boundary = boundary_vertices(n, elements);
-    for(std::size_t v = 0; v < n; ++v)
-      if(on_boundary[v]) motion[v] = 0;
-  }
+  for(const auto& f : boundary.faces)
+    for(std::uint32_t v : f) motion[v] = fixed ? 0 : 3;
+  for(const auto& e : boundary.marked_edges)
+    for(std::uint32_t v : e) motion[v] = fixed ? 0 : 3;
   for(std::size_t v = 0; v < n; ++v)
     if(get(constrained, v)) motion[v] = 0;
 
   internal::Compact_mesh<4> mesh = internal::make_compact_mesh<4>(x, elements, elements.size(), motion);
   std::vector<Vec3>().swap(x);
-  std::vector<Kernel::Element_vertices>().swap(elements);
-  std::unique_ptr<internal::Boundary_surface> surface;
+  std::unique_ptr<internal::Boundary_geometry> geometry;
   internal::Boundary_motion sliding;
   if(!fixed)
   {
-    surface = std::make_unique<internal::Boundary_surface>(
-      mesh.points, internal::tetrahedral_boundary_patches(mesh.points, mesh.elements, feature_angle), mesh.motion);
-    sliding.frames = surface->frames();
-    const internal::Boundary_surface* s = surface.get();
-    sliding.project = [s](std::uint32_t v, const Vec3& p, Vec3& frame) { return s->project(v, p, frame); };
+    for(auto& f : boundary.faces)
+      for(std::uint32_t& v : f) v = mesh.position_of[v];
+    for(auto& e : boundary.marked_edges)
+      for(std::uint32_t& v : e) v = mesh.position_of[v];
+    // Spend the volume budget where it buys quality.
+    boundary.budget_weight =
+      internal::vertices_of_bad_tetrahedra(mesh.points, mesh.elements, mesh.elements.size(), 20, 160, 0.05f);
+    geometry = std::make_unique<internal::Boundary_geometry>(mesh.points, boundary, mesh.motion);
+    sliding.frames = geometry->frames();
+    sliding.on_geometry = geometry->on_geometry();
+    internal::Boundary_geometry* g = geometry.get();
+    sliding.project = [g](std::uint32_t v, const Vec3& p, Vec3& frame) { return g->project(v, p, frame); };
+    sliding.accept = [g](std::uint32_t v) { g->accept(v); };
   }
+  std::vector<std::array<std::uint32_t, 3>>().swap(boundary.faces); // Boundary_geometry has what it needs
   Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion, fixed ? nullptr : &sliding);
   Optimization_result result = kernel.run(options);
-  if(surface) result.max_distance_to_input_boundary = surface->max_distance_to_input(mesh.points);
+  if(geometry) result.max_distance_to_input_boundary = geometry->max_distance_to_input(mesh.points);
+  for(std::uint8_t m : mesh.motion)
+  {
+    if(m == 3) ++result.free_vertices;
+    else if(m == 2) ++result.surface_vertices;
+    else if(m == 1) ++result.curve_vertices;
+    else ++result.fixed_vertices;
+  }
   for(std::size_t i = 0; i < n; ++i)
     for(int c = 0; c < 3; ++c) points[i][c] = mesh.points[mesh.position_of[i]][c];
+  // Volumes after, in the input numbering (the compact mesh reorders tetrahedra).
+  std::vector<Vec3> moved(n);
+  for(std::size_t i = 0; i < n; ++i) moved[i] = mesh.points[mesh.position_of[i]];
+  const auto after = internal::subdomain_volumes(moved, elements, tet_labels);
+  for(std::size_t s = 0; s < volumes.size(); ++s) volumes[s].after = after[s].before;
+  result.subdomain_volumes = volumes;
   return result;
 }
 

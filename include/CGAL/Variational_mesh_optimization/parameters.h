@@ -17,7 +17,9 @@
 #include <CGAL/boost/graph/named_params_helper.h>
 #include <CGAL/Variational_mesh_optimization/internal/optimizer_kernel.h>
 
+#include <cmath>
 #include <cstdio>
+#include <type_traits>
 #include <functional>
 #include <stdexcept>
 
@@ -33,12 +35,20 @@ enum energy_exponent_t { energy_exponent };
 enum fixed_boundary_t { fixed_boundary };
 enum feature_angle_t { feature_angle };
 enum polish_worst_elements_t { polish_worst_elements };
+enum boundary_triangles_t { boundary_triangles };
+enum feature_edges_t { feature_edges };
+enum tetrahedron_subdomains_t { tetrahedron_subdomains };
+enum sizing_field_t { sizing_field };
+enum surface_tolerance_t { surface_tolerance };
+enum volume_tolerance_t { volume_tolerance };
 } // namespace internal_np
 
 namespace parameters {
 
 #define CGAL_VMO_PACKAGE_PARAMETERS(X) X(mu) X(convergence_tolerance) X(worst_element_guard) \
-  X(iteration_callback) X(direction_rule) X(energy_exponent) X(fixed_boundary) X(feature_angle) X(polish_worst_elements)
+  X(iteration_callback) X(direction_rule) X(energy_exponent) X(fixed_boundary) X(feature_angle) X(polish_worst_elements) \
+  X(boundary_triangles) X(feature_edges) X(tetrahedron_subdomains) X(sizing_field) \
+  X(surface_tolerance) X(volume_tolerance)
 
 /// A CGAL named-parameter pack that also chains the package's parameters.
 /// It is a `CGAL::Named_function_parameters`, so CGAL's lookup functions and
@@ -88,12 +98,52 @@ struct Package_parameters : CGAL::Named_function_parameters<T, Tag, Base>
 //   of their star (default true).
 // feature_angle: degrees; adjacent boundary faces whose normals turn by more
 //   than this meet at a feature edge (default 60, like CGAL's detect_features).
+// boundary_triangles (arrays): a range of {v0, v1, v2, patch}: triangles of the
+//   boundary or of internal surfaces with their patch label; edges between
+//   patches are features.
+// feature_edges (arrays): a range of {v0, v1, curve}: marked feature edges.
+// tetrahedron_subdomains (arrays): a range with one label per tetrahedron;
+//   faces between different labels are interfaces that slide like the boundary,
+//   and the result reports each subdomain's volume.
+// sizing_field: the ideal size of the isometric energy (mu < 1): a number (one
+//   edge length for the whole mesh), a callable `double(const std::array<double, 3>&)`
+//   giving the edge length at a point, or VMO::Uniform_size() (the mean
+//   element size of the input). Default: from the neighbours of each element.
+// surface_tolerance: a distance a surface vertex may leave the input surface
+//   (default 0: it stays on it), in the spirit of Mmg's -hausd; such vertices
+//   then move in 3D, which lets the optimizer repair caps.
+// volume_tolerance: relative change of the enclosed volume the boundary moves
+//   may cause (default 1e-3), shared among boundary vertices by area, mostly
+//   to those of tetrahedra under 20 or over 160 degrees; each vertex's moves
+//   stop when its share is spent. A large value (1) lifts the bound.
+// Large ranges may be passed as std::cref(range) to avoid a copy.
 CGAL_VMO_PACKAGE_PARAMETERS(CGAL_VMO_FREE_FUNCTION)
 #undef CGAL_VMO_FREE_FUNCTION
 
 } // namespace parameters
 
+/// Value for `sizing_field`: one ideal size for every element, the mean
+/// element size of the input.
+struct Uniform_size
+{
+};
+
 namespace internal {
+
+inline void set_sizing(Kernel_options&, CGAL::internal_np::Param_not_found) {}
+inline void set_sizing(Kernel_options& o, Uniform_size) { o.uniform_size = true; }
+template <class Sizing>
+void set_sizing(Kernel_options& o, const Sizing& sizing)
+{
+  if constexpr(std::is_arithmetic<Sizing>::value)
+  {
+    const double h = double(sizing);
+    if(!(h > 0) || !std::isfinite(h)) throw std::invalid_argument("sizing_field must be a positive edge length");
+    o.edge_length_at = [h](const Vec3&) { return h; };
+  }
+  else
+    o.edge_length_at = [sizing](const Vec3& p) { return double(sizing(p)); };
+}
 
 // Reads the options shared by every front end from a named-parameter pack.
 template <class NamedParameters>
@@ -112,6 +162,7 @@ Kernel_options kernel_options_from(const NamedParameters& np)
   o.direction = choose_parameter(get_parameter(np, internal_np::direction_rule), Direction_rule::NEWTON);
   o.callback = choose_parameter(get_parameter(np, internal_np::iteration_callback),
                                 std::function<bool(const Iteration_report&)>());
+  set_sizing(o, get_parameter(np, internal_np::sizing_field));
   const bool verbose = choose_parameter(get_parameter(np, CGAL::internal_np::verbose), false);
   if(verbose)
   {

@@ -1,7 +1,8 @@
 // Converts the cells in a Mesh_complex_3_in_triangulation_3 to a MEDIT mesh
 // held in arrays: the vertices used by cells in the complex (in triangulation
 // order), the cells with their subdomain index, and the facets in the complex
-// with their surface patch index. Unlike CGAL 5.5's IO::write_MEDIT it writes
+// with their surface patch index, the edges in the complex with their curve
+// index, and the corners (vertices in the complex). Unlike CGAL 5.5's IO::write_MEDIT it writes
 // no unused vertex and every facet once.
 #ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_IO_C3T3_TO_MEDIT_H
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_IO_C3T3_TO_MEDIT_H
@@ -70,7 +71,24 @@ Medit_mesh c3t3_to_medit(const C3T3& c3t3)
     if(it == patch_number.end()) it = patch_number.emplace(patch, int(patch_number.size()) + 1).first;
     m.triangle_references.push_back(it->second);
   }
-  m.sections = {{"Vertices", ""}, {"Triangles", ""}, {"Tetrahedra", ""}};
+  // Feature curves and corners, when the domain had features.
+  std::map<typename C3T3::Curve_index, int> curve_number;
+  for(auto e = c3t3.edges_in_complex_begin(); e != c3t3.edges_in_complex_end(); ++e)
+  {
+    const auto a = e->first->vertex(e->second), b = e->first->vertex(e->third);
+    if(!index.count(a) || !index.count(b)) continue;
+    m.edges.push_back({index.at(a), index.at(b)});
+    auto it = curve_number.find(c3t3.curve_index(*e));
+    if(it == curve_number.end()) it = curve_number.emplace(c3t3.curve_index(*e), int(curve_number.size()) + 1).first;
+    m.edge_references.push_back(it->second);
+  }
+  for(auto v = c3t3.vertices_in_complex_begin(); v != c3t3.vertices_in_complex_end(); ++v)
+    if(index.count(v)) m.corners.push_back(index.at(v));
+  m.sections = {{"Vertices", ""}};
+  if(!m.edges.empty()) m.sections.push_back({"Edges", ""});
+  m.sections.push_back({"Triangles", ""});
+  m.sections.push_back({"Tetrahedra", ""});
+  if(!m.corners.empty()) m.sections.push_back({"Corners", ""});
   return m;
 }
 

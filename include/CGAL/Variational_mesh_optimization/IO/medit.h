@@ -45,6 +45,8 @@ struct Medit_mesh
   std::vector<std::array<int, 4>> tetrahedra;
   std::vector<int> tetrahedron_references;
   std::vector<int> tetrahedron_lines; // line of each tetrahedron in the file, for messages
+  std::vector<int> corners;            // 0-based vertex indices of the Corners section
+  std::vector<int> required_vertices;  // 0-based vertex indices of the RequiredVertices section
   // Sections in file order; an uninterpreted one keeps its text.
   struct Section
   {
@@ -235,6 +237,18 @@ inline Medit_mesh read_medit(const std::string& file)
       if(k == "tetrahedra") read_elements(r, "Tetrahedra", nv, m.tetrahedra, m.tetrahedron_references, &m.tetrahedron_lines);
       m.sections.push_back({keyword.text, ""});
     }
+    else if(k == "corners" || k == "requiredvertices")
+    {
+      if(!has_vertices) r.fail(keyword.line, keyword.text + " before Vertices");
+      std::vector<int>& list = k == "corners" ? m.corners : m.required_vertices;
+      const std::string name = k == "corners" ? "Corners" : "RequiredVertices";
+      const std::size_t n = r.count(name);
+      list.resize(n);
+      for(std::size_t i = 0; i < n; ++i)
+        list[i] = r.vertex_index("in " + name + " record " + std::to_string(i + 1) + " of " + std::to_string(n),
+                                 m.vertices.size());
+      m.sections.push_back({name, ""});
+    }
     else if(k == "end") { ended = true; }
     else { m.sections.push_back({keyword.text, r.verbatim()}); }
   }
@@ -277,6 +291,12 @@ inline void write_medit_atomically(const std::string& file, const Medit_mesh& m)
       else if(k == "edges") write_elements("Edges", m.edges, m.edge_references);
       else if(k == "triangles") write_elements("Triangles", m.triangles, m.triangle_references);
       else if(k == "tetrahedra") write_elements("Tetrahedra", m.tetrahedra, m.tetrahedron_references);
+      else if(k == "corners" || k == "requiredvertices")
+      {
+        const std::vector<int>& list = k == "corners" ? m.corners : m.required_vertices;
+        out << s.keyword << "\n" << list.size() << "\n";
+        for(int v : list) out << v + 1 << '\n';
+      }
       else out << s.keyword << "\n" << s.verbatim;
     }
     out << "End\n";

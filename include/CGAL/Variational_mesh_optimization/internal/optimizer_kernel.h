@@ -58,8 +58,26 @@ struct Optimization_result
   Mesh_optimization_return_code code = MESH_OPTIMIZATION_UNKNOWN_ERROR;
   std::vector<Iteration_report> history;
   std::size_t working_memory_bytes = 0; ///< scratch held by the kernel during the run, beyond the mesh arrays
-  /// Largest distance from a boundary vertex to the input boundary (0 with a fixed boundary).
+  /// Largest distance from a surface or curve vertex to its input geometry (0 with a fixed boundary).
   double max_distance_to_input_boundary = 0;
+  /// Vertices by how they moved: free inside, sliding on a surface, along a
+  /// curve, and fixed (corners, constrained vertices, and the whole boundary when it is fixed).
+  std::size_t free_vertices = 0, surface_vertices = 0, curve_vertices = 0, fixed_vertices = 0;
+  /// Volume of each subdomain (label) before and after the run.
+  struct Subdomain_volume
+  {
+    long long label = 0;
+    double before = 0, after = 0;
+  };
+  std::vector<Subdomain_volume> subdomain_volumes;
+  /// Largest |after - before| / before over the subdomains.
+  double max_relative_volume_change() const
+  {
+    double worst = 0;
+    for(const auto& s : subdomain_volumes)
+      if(s.before > 0) worst = (std::max)(worst, std::abs(s.after - s.before) / s.before);
+    return worst;
+  }
 };
 
 namespace internal {
@@ -93,18 +111,27 @@ struct Kernel_options
   bool polish_worst = true;
   Direction_rule direction = Direction_rule::NEWTON;
   std::function<bool(const Iteration_report&)> callback; // return false to stop
+  // Ideal sizes of the isometric energy: by default the mean size around each
+  // element's vertices; else from an edge-length field, or the mean element
+  // size of the input for every element.
+  std::function<double(const Vec3&)> edge_length_at;
+  bool uniform_size = false;
 };
 
 
 // How vertices on the boundary move. A vertex with motion dimension 2 moves
 // in the plane orthogonal to frames[v] (the surface normal); one with motion
 // dimension 1 moves along frames[v] (the curve tangent). After each move,
-// `project` brings such a vertex back onto its input geometry and gives the
-// frame there; it is called concurrently, so it must be thread-safe.
+// `project` brings a vertex with on_geometry[v] set (any motion dimension)
+// back onto its input geometry and gives the frame there; `accept`, if set,
+// is told of each projected move that survived validation. Both are called
+// concurrently (once per vertex), so they must be thread-safe.
 struct Boundary_motion
 {
   std::vector<Vec3> frames;
+  std::vector<std::uint8_t> on_geometry;
   std::function<Vec3(std::uint32_t vertex, const Vec3& position, Vec3& frame)> project;
+  std::function<void(std::uint32_t vertex)> accept;
 };
 
 template <class Element>
@@ -125,8 +152,10 @@ public:
       boundary_(boundary)
   {
     const bool slides = std::any_of(motion_.begin(), motion_.end(), [](std::uint8_t m) { return m == 1 || m == 2; });
-    if(slides && (!boundary_ || boundary_->frames.size() != x_.size() || !boundary_->project))
-      throw std::invalid_argument("vertices with motion dimension 1 or 2 need frames and a projection");
+    if(slides && !boundary_) throw std::invalid_argument("vertices with motion dimension 1 or 2 need frames and a projection");
+    if(boundary_ && (boundary_->frames.size() != x_.size() || boundary_->on_geometry.size() != x_.size() ||
+                     !boundary_->project))
+      throw std::invalid_argument("boundary motion needs a frame and a geometry flag per vertex, and a projection");
     if(motion_.size() != x_.size()) throw std::invalid_argument("motion classes and points differ in number");
     if(n_energy_ > elements_.size()) throw std::invalid_argument("more energy elements than elements");
     build_incidence();
@@ -243,6 +272,29 @@ private:
   void compute_vertex_sizes()
   {
     if(opt_.mu >= 1) return;
+    if(opt_.edge_length_at)
+    {
+      parallel_for_each_index(x_.size(), [&](std::size_t v) {
+        const double h = opt_.edge_length_at(x_[v]);
+        if(!(h > 0) || !std::isfinite(h)) throw std::invalid_argument("the sizing field must be positive and finite");
+        vertex_size_[v] = Element::measure_of_regular(h);
+      });
+      return;
+    }
+    if(opt_.uniform_size)
+    {
+      if(vertex_size_.empty() || vertex_size_[0] > 0) return; // measured once, on the input
+      const double total = parallel_reduce_index(
+        n_energy_, 0.0,
+        [&](std::size_t e) {
+          Vec3 p[K];
+          gather(e, p);
+          return Element::signed_measure(p);
+        },
+        [](double a, double b) { return a + b; });
+      std::fill(vertex_size_.begin(), vertex_size_.end(), n_energy_ ? total / double(n_energy_) : 1.0);
+      return;
+    }
     parallel_for_each_index(x_.size(), [&](std::size_t v) {
       double sum = 0;
       int count = 0;
@@ -370,7 +422,7 @@ private:
     parallel_for_each_index(x_.size(), [&](std::size_t v) {
       Vec3& d = direction_[v];
       projected_frame[v] = frames[v];
-      if(motion_[v] == 3 || motion_[v] == 0 || (d[0] == 0 && d[1] == 0 && d[2] == 0)) return;
+      if(!boundary_->on_geometry[v] || (d[0] == 0 && d[1] == 0 && d[2] == 0)) return;
       const Vec3 target = boundary_->project(std::uint32_t(v), x_[v] + d, projected_frame[v]);
       d = target - x_[v];
     });
@@ -406,7 +458,9 @@ private:
     }
     parallel_for_each_index(x_.size(), [&](std::size_t v) {
       const Vec3& d = direction_[v];
-      if(d[0] != 0 || d[1] != 0 || d[2] != 0) frames[v] = projected_frame[v];
+      if(!boundary_->on_geometry[v] || (d[0] == 0 && d[1] == 0 && d[2] == 0)) return;
+      frames[v] = projected_frame[v];
+      if(boundary_->accept) boundary_->accept(std::uint32_t(v));
     });
   }
 
@@ -494,7 +548,7 @@ private:
     for(const auto& [c, e] : bad)
       for(std::uint32_t v : elements_[e])
       {
-        if(motion_[v] != 3 || blocked[v]) continue;
+        if(motion_[v] != 3 || blocked[v] || (boundary_ && boundary_->on_geometry[v])) continue;
         chosen.push_back(v);
         for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
           for(std::uint32_t w : elements_[incidence_[i] / K]) blocked[w] = 1;

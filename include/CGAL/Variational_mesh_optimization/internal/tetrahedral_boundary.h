@@ -1,48 +1,40 @@
-// The boundary surface of a tetrahedral mesh held in arrays, for sliding its
-// vertices: boundary faces (faces of one tetrahedron, oriented outwards),
-// feature edges (dihedral angle between adjacent boundary faces above a
-// threshold, or non-manifold), patches (faces connected across non-feature
-// edges), the class of each boundary vertex, its normal, and the projection
-// back onto the input boundary of its patch (one CGAL AABB tree per patch,
-// built on the input positions).
-//
-// In this version vertices on a feature curve or a corner, and vertices on
-// several patches, stay in place; every other boundary vertex slides on its
-// patch.
+// The surfaces of a tetrahedral mesh held in arrays: its boundary faces
+// (faces of one tetrahedron) and, when tetrahedra carry subdomain labels, the
+// interfaces between subdomains (faces of two tetrahedra with different
+// labels). Boundary_geometry turns them into patches, curves and corners.
 #ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_TETRAHEDRAL_BOUNDARY_H
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_TETRAHEDRAL_BOUNDARY_H
 
-#include <CGAL/Variational_mesh_optimization/internal/optimizer_kernel.h>
+#include <CGAL/Variational_mesh_optimization/internal/boundary_geometry.h>
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedron_element.h>
-
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
 #include <algorithm>
 #include <array>
+#include <climits>
 #include <cmath>
 #include <cstdint>
-#include <map>
-#include <memory>
 #include <vector>
 
 namespace CGAL {
 namespace Variational_mesh_optimization {
 namespace internal {
 
-/// Outward boundary faces of positively oriented tetrahedra.
+/// Faces of positively oriented tetrahedra that lie on one tetrahedron
+/// (oriented outwards) or, with `labels` (one per tetrahedron), between two
+/// tetrahedra of different labels (oriented out of the smaller label).
 template <class TetRange>
-std::vector<std::array<std::uint32_t, 3>> boundary_faces(const TetRange& tets)
+std::vector<std::array<std::uint32_t, 3>> surface_faces(const TetRange& tets, const std::vector<long long>* labels = nullptr)
 {
   struct Face
   {
     std::array<std::uint32_t, 3> sorted, oriented;
+    std::uint32_t tet;
   };
   std::vector<Face> faces;
   faces.reserve(4 * tets.size());
+  std::uint32_t t_index = 0;
   for(const auto& t : tets)
+  {
     for(int k = 0; k < 4; ++k)
     {
       const int* p = Tetrahedron_element::relabel(k);
@@ -51,165 +43,117 @@ std::vector<std::array<std::uint32_t, 3>> boundary_faces(const TetRange& tets)
       f.oriented = {std::uint32_t(t[p[1]]), std::uint32_t(t[p[2]]), std::uint32_t(t[p[3]])};
       f.sorted = f.oriented;
       std::sort(f.sorted.begin(), f.sorted.end());
+      f.tet = t_index;
       faces.push_back(f);
     }
+    ++t_index;
+  }
   std::sort(faces.begin(), faces.end(), [](const Face& a, const Face& b) { return a.sorted < b.sorted; });
   std::vector<std::array<std::uint32_t, 3>> result;
   for(std::size_t i = 0; i < faces.size();)
   {
     std::size_t j = i + 1;
     while(j < faces.size() && faces[j].sorted == faces[i].sorted) ++j;
+    const bool interface = labels && j - i == 2 && (*labels)[faces[i].tet] != (*labels)[faces[i + 1].tet];
     if(j - i == 1) result.push_back(faces[i].oriented);
+    // Interfaces face out of the subdomain with the smaller label, so each is
+    // oriented consistently.
+    if(interface)
+      result.push_back((*labels)[faces[i].tet] < (*labels)[faces[i + 1].tet] ? faces[i].oriented : faces[i + 1].oriented);
     i = j;
   }
   return result;
 }
 
-// Boundary faces split into patches, with the class of each boundary vertex:
-// feature (on an edge between patches, a feature edge or a non-manifold edge)
-// or smooth.
-struct Boundary_patches
-{
-  std::vector<std::array<std::uint32_t, 3>> faces;
-  std::vector<int> face_patch;
-  std::vector<char> on_feature; // per vertex
-};
-
-// Patches of the boundary of a tetrahedral mesh: faces connected across
-// edges that are not features (the normals of the two faces turn by less
-// than the feature angle).
+/// Outward boundary faces of positively oriented tetrahedra.
 template <class TetRange>
-Boundary_patches tetrahedral_boundary_patches(const std::vector<Vec3>& points, const TetRange& tets,
-                                              double feature_angle_degrees)
+std::vector<std::array<std::uint32_t, 3>> boundary_faces(const TetRange& tets)
 {
-  Boundary_patches b;
-  b.faces = boundary_faces(tets);
-  const std::size_t nf = b.faces.size();
-  std::vector<Vec3> normal(nf);
-  for(std::size_t f = 0; f < nf; ++f)
-    normal[f] = cross(points[b.faces[f][1]] - points[b.faces[f][0]], points[b.faces[f][2]] - points[b.faces[f][0]]);
-  std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint32_t>> edge_faces;
-  for(std::size_t f = 0; f < nf; ++f)
-    for(int i = 0; i < 3; ++i)
-    {
-      std::uint32_t a = b.faces[f][i], c = b.faces[f][(i + 1) % 3];
-      if(a > c) std::swap(a, c);
-      edge_faces[{a, c}].push_back(std::uint32_t(f));
-    }
-  const double cos_threshold = std::cos(feature_angle_degrees * 3.14159265358979323846 / 180.0);
-  b.on_feature.assign(points.size(), 0);
-  std::vector<std::uint32_t> parent(nf);
-  for(std::size_t f = 0; f < nf; ++f) parent[f] = std::uint32_t(f);
-  auto find = [&](std::uint32_t f) {
-    while(parent[f] != f) f = parent[f] = parent[parent[f]];
-    return f;
-  };
-  for(const auto& [edge, fs] : edge_faces)
-  {
-    bool feature = fs.size() != 2;
-    if(!feature)
-    {
-      const Vec3 &n0 = normal[fs[0]], &n1 = normal[fs[1]];
-      feature = dot(n0, n1) / std::sqrt(squared_length(n0) * squared_length(n1)) < cos_threshold;
-    }
-    if(feature) b.on_feature[edge.first] = b.on_feature[edge.second] = 1;
-    else parent[find(fs[0])] = find(fs[1]);
-  }
-  std::map<std::uint32_t, int> patch_id;
-  b.face_patch.resize(nf);
-  for(std::size_t f = 0; f < nf; ++f)
-    b.face_patch[f] = patch_id.emplace(find(std::uint32_t(f)), int(patch_id.size())).first->second;
-  return b;
+  return surface_faces(tets);
 }
 
-// The input boundary surface, one AABB tree per patch over the input
-// faces, for projecting sliding vertices back and for measuring distances.
-class Boundary_surface
+/// The boundary description of a tetrahedral mesh in arrays: its surface
+/// faces, each labelled by the given triangle with the same vertices (label
+/// LLONG_MIN for faces no given triangle matches), given triangles inside the
+/// mesh (faces of two tetrahedra) added as internal surfaces, and the marked
+/// edges.
+template <class TetRange>
+Boundary_description tetrahedral_boundary_description(
+  const TetRange& tets, const std::vector<long long>* tet_labels,
+  const std::vector<std::array<std::uint32_t, 3>>& triangles, const std::vector<long long>& triangle_labels,
+  const std::vector<std::array<std::uint32_t, 2>>& edges, const std::vector<long long>& edge_labels)
 {
-  using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-  using Triangles = std::vector<K::Triangle_3>;
-  using Primitive = CGAL::AABB_triangle_primitive<K, Triangles::const_iterator>;
-  using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
-
-public:
-  /// `motion` is updated: a boundary vertex that may move (motion != 0) gets
-  /// 2 if it is not on a feature and all its faces are in one patch, else 0.
-  Boundary_surface(const std::vector<Vec3>& points, const Boundary_patches& b, std::vector<std::uint8_t>& motion)
+  Boundary_description d;
+  d.faces = surface_faces(tets, tet_labels);
+  d.marked_edges = edges;
+  d.edge_label = edge_labels;
+  if(triangles.empty()) return d;
+  const long long unlabelled = LLONG_MIN;
+  std::vector<std::pair<std::array<std::uint32_t, 3>, long long>> given(triangles.size());
+  for(std::size_t i = 0; i < triangles.size(); ++i)
   {
-    const std::size_t nf = b.faces.size();
-    const int patches = nf ? 1 + *std::max_element(b.face_patch.begin(), b.face_patch.end()) : 0;
-    triangles_.resize(patches);
-    unit_normals_.resize(patches);
-    frames_.assign(points.size(), Vec3{0, 0, 0});
-    patch_of_vertex_.assign(points.size(), -1);
-    std::vector<char> several_patches(points.size(), 0);
-    for(std::size_t f = 0; f < nf; ++f)
+    given[i] = {triangles[i], triangle_labels[i]};
+    std::sort(given[i].first.begin(), given[i].first.end());
+  }
+  std::sort(given.begin(), given.end());
+  std::vector<char> matched(given.size(), 0);
+  d.face_label.assign(d.faces.size(), unlabelled);
+  for(std::size_t f = 0; f < d.faces.size(); ++f)
+  {
+    std::array<std::uint32_t, 3> key = d.faces[f];
+    std::sort(key.begin(), key.end());
+    auto it = std::lower_bound(given.begin(), given.end(), std::make_pair(key, LLONG_MIN));
+    if(it != given.end() && it->first == key)
     {
-      const auto& t = b.faces[f];
-      const Vec3 normal = cross(points[t[1]] - points[t[0]], points[t[2]] - points[t[0]]);
-      auto P = [&](std::uint32_t v) { return K::Point_3(points[v][0], points[v][1], points[v][2]); };
-      const int patch = b.face_patch[f];
-      triangles_[patch].push_back(K::Triangle_3(P(t[0]), P(t[1]), P(t[2])));
-      unit_normals_[patch].push_back((1.0 / std::sqrt(squared_length(normal))) * normal);
-      for(std::uint32_t v : t)
-      {
-        // Faces of one patch may be oriented either way (an interface
-        // between subdomains): align each with the first seen.
-        frames_[v] += (dot(frames_[v], normal) < 0 ? -1.0 : 1.0) * normal; // area-weighted
-        if(patch_of_vertex_[v] >= 0 && patch_of_vertex_[v] != patch) several_patches[v] = 1;
-        patch_of_vertex_[v] = patch;
-      }
-    }
-    for(std::size_t v = 0; v < points.size(); ++v)
-    {
-      if(patch_of_vertex_[v] < 0) continue;
-      const double len = std::sqrt(squared_length(frames_[v]));
-      if(len > 0) frames_[v] = (1.0 / len) * frames_[v];
-      if(motion[v] != 0) motion[v] = (!b.on_feature[v] && !several_patches[v] && len > 0) ? 2 : 0;
-    }
-    for(std::size_t p = 0; p < triangles_.size(); ++p)
-    {
-      trees_.emplace_back(std::make_unique<Tree>(triangles_[p].begin(), triangles_[p].end()));
-      trees_.back()->accelerate_distance_queries();
-      // The first query builds the search structure: do it now, before
-      // concurrent use.
-      trees_.back()->closest_point(triangles_[p].front().vertex(0));
+      d.face_label[f] = it->second;
+      matched[std::size_t(it - given.begin())] = 1;
     }
   }
-
-  std::vector<Vec3> frames() const { return frames_; }
-
-  /// The closest point to `p` on the input boundary of vertex v's patch,
-  /// and the unit normal of the input face it lies on.
-  Vec3 project(std::uint32_t v, const Vec3& p, Vec3& normal) const
+  // A given triangle inside the mesh is an internal surface if it is a face
+  // of a tetrahedron; one that is not is ignored.
+  std::vector<std::array<std::uint32_t, 3>> tet_faces;
+  for(std::size_t i = 0; i < given.size(); ++i)
   {
-    const int patch = patch_of_vertex_[v];
-    const auto hit = trees_[patch]->closest_point_and_primitive(K::Point_3(p[0], p[1], p[2]));
-    normal = unit_normals_[patch][std::size_t(hit.second - triangles_[patch].begin())];
-    return Vec3{hit.first.x(), hit.first.y(), hit.first.z()};
-  }
-
-  /// Largest distance from a boundary vertex to the input boundary of its patch.
-  double max_distance_to_input(const std::vector<Vec3>& points) const
-  {
-    double worst = 0;
-    for(std::size_t v = 0; v < points.size(); ++v)
+    if(matched[i] || (i > 0 && given[i].first == given[i - 1].first)) continue;
+    if(tet_faces.empty())
     {
-      if(patch_of_vertex_[v] < 0) continue;
-      const double d2 = trees_[patch_of_vertex_[v]]->squared_distance(K::Point_3(points[v][0], points[v][1], points[v][2]));
-      worst = (std::max)(worst, std::sqrt(d2));
+      for(const auto& t : tets)
+        for(int k = 0; k < 4; ++k)
+        {
+          std::array<std::uint32_t, 3> f;
+          int m = 0;
+          for(int j = 0; j < 4; ++j)
+            if(j != k) f[m++] = std::uint32_t(t[j]);
+          std::sort(f.begin(), f.end());
+          tet_faces.push_back(f);
+        }
+      std::sort(tet_faces.begin(), tet_faces.end());
     }
-    return worst;
+    if(!std::binary_search(tet_faces.begin(), tet_faces.end(), given[i].first)) continue;
+    d.faces.push_back(given[i].first);
+    d.face_label.push_back(given[i].second);
   }
+  return d;
+}
 
-private:
-  std::vector<std::array<std::uint32_t, 3>> faces_;
-  std::vector<int> patch_of_vertex_;
-  std::vector<Vec3> frames_;
-  std::vector<Triangles> triangles_;
-  std::vector<std::vector<Vec3>> unit_normals_;
-  std::vector<std::unique_ptr<Tree>> trees_;
-};
+/// 1 for the vertices of tetrahedra with a dihedral angle below `low` or
+/// above `high` degrees, `other` for the rest: where the volume budget of the
+/// boundary is best spent.
+template <class Elements>
+std::vector<float> vertices_of_bad_tetrahedra(const std::vector<Vec3>& points, const Elements& tets,
+                                              std::size_t count, double low, double high, float other)
+{
+  const double pi = 3.14159265358979323846;
+  const double cos_low = std::cos(low * pi / 180), cos_high = std::cos(high * pi / 180);
+  std::vector<float> weight(points.size(), other);
+  for(std::size_t t = 0; t < count; ++t)
+  {
+    const Vec3 p[4] = {points[tets[t][0]], points[tets[t][1]], points[tets[t][2]], points[tets[t][3]]};
+    if(Tetrahedron_element::violates_angle_bounds(p, cos_low, cos_high))
+      for(int k = 0; k < 4; ++k) weight[tets[t][k]] = 1.0f;
+  }
+  return weight;
+}
 
 } // namespace internal
 } // namespace Variational_mesh_optimization

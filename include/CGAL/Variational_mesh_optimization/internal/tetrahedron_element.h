@@ -55,6 +55,8 @@ struct Tetrahedron_element
   static double det(const Vec3& a, const Vec3& b, const Vec3& c) { return dot(a, cross(b, c)); }
 
   static double signed_measure(const Vec3* x) { return det(x[1] - x[0], x[2] - x[0], x[3] - x[0]); }
+  // signed_measure (six times the volume) of a regular tetrahedron with this edge length.
+  static double measure_of_regular(double edge) { return edge * edge * edge / std::sqrt(2.0); }
 
   static double sum_of_squared_edges(const Vec3* x)
   {

@@ -1,0 +1,517 @@
+// The input geometry boundary vertices slide on: surface patches and feature
+// curves, with the class of each vertex (surface, curve, corner) and its
+// projection back onto the input. It sees only triangles (the boundary faces
+// of a tetrahedral mesh, interfaces between subdomains, or the faces of a
+// surface mesh) and optional marked feature edges, so every front end, for
+// every element kind, shares it.
+//
+// Classification (DESIGN.md section 3):
+// - Feature edges: marked edges, edges with other than two incident faces,
+//   edges between faces of different labels, and (when detection is on) edges
+//   whose two faces' normals turn by more than the feature angle.
+// - Patches: faces connected across edges that are not features.
+// - A vertex on no feature edge is a surface vertex, unless its faces lie in
+//   several patches or their normal tensor (sum over the faces of
+//   area * n n^T, paper ref. [18]) has lambda2 > tan^2(feature_angle / 2) *
+//   lambda1: the normals spread as much as across a feature edge (a cone
+//   tip); such a vertex is a corner. Its normal is the tensor's first
+//   eigenvector.
+// - A vertex on exactly two feature edges of the same label is a curve vertex,
+//   unless the curve turns there by more than `curve_corner_angle` (30
+//   degrees) or the tensor has lambda3 > tan^2(feature_angle / 2) * lambda1;
+//   its tangent joins its two curve neighbours.
+// - Every other vertex on a feature edge, and every marked corner, is a corner.
+// Curves are the feature edges joined at curve vertices; corners end them.
+#ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_BOUNDARY_GEOMETRY_H
+#define CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_BOUNDARY_GEOMETRY_H
+
+#include <CGAL/Variational_mesh_optimization/internal/vec3.h>
+
+#include <CGAL/AABB_segment_primitive.h>
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+
+#include <algorithm>
+#include <array>
+#include <climits>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <tuple>
+#include <vector>
+
+namespace CGAL {
+namespace Variational_mesh_optimization {
+namespace internal {
+
+/// Eigenvalues of a symmetric 3x3 matrix in decreasing order, with unit
+/// eigenvectors (cyclic Jacobi rotations; exact enough for classification).
+inline void symmetric_eigen(const Sym3& s, double value[3], Vec3 vector[3])
+{
+  double a[3][3] = {{s[0], s[3], s[4]}, {s[3], s[1], s[5]}, {s[4], s[5], s[2]}};
+  double v[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  for(int sweep = 0; sweep < 32; ++sweep)
+  {
+    const double off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+    const double diag = a[0][0] * a[0][0] + a[1][1] * a[1][1] + a[2][2] * a[2][2];
+    if(off <= 1e-30 * diag || off == 0) break;
+    for(int p = 0; p < 2; ++p)
+      for(int q = p + 1; q < 3; ++q)
+      {
+        if(a[p][q] == 0) continue;
+        const double theta = (a[q][q] - a[p][p]) / (2 * a[p][q]);
+        const double t = (theta >= 0 ? 1.0 : -1.0) / (std::abs(theta) + std::sqrt(theta * theta + 1));
+        const double c = 1 / std::sqrt(t * t + 1), sn = t * c;
+        for(int k = 0; k < 3; ++k) // columns p, q of a
+        {
+          const double akp = a[k][p], akq = a[k][q];
+          a[k][p] = c * akp - sn * akq;
+          a[k][q] = sn * akp + c * akq;
+        }
+        for(int k = 0; k < 3; ++k) // rows p, q
+        {
+          const double apk = a[p][k], aqk = a[q][k];
+          a[p][k] = c * apk - sn * aqk;
+          a[q][k] = sn * apk + c * aqk;
+        }
+        for(int k = 0; k < 3; ++k)
+        {
+          const double vkp = v[k][p], vkq = v[k][q];
+          v[k][p] = c * vkp - sn * vkq;
+          v[k][q] = sn * vkp + c * vkq;
+        }
+      }
+  }
+  int order[3] = {0, 1, 2};
+  std::sort(order, order + 3, [&](int i, int j) { return a[i][i] > a[j][j]; });
+  for(int i = 0; i < 3; ++i)
+  {
+    value[i] = a[order[i]][order[i]];
+    vector[i] = Vec3{v[0][order[i]], v[1][order[i]], v[2][order[i]]};
+  }
+}
+
+/// What a front end knows about the boundary of its mesh.
+struct Boundary_description
+{
+  std::vector<std::array<std::uint32_t, 3>> faces;  // boundary faces and interfaces
+  std::vector<long long> face_label;                // patch label per face (empty: one label)
+  std::vector<std::array<std::uint32_t, 2>> marked_edges; // feature edges known beforehand
+  std::vector<long long> edge_label;                // curve label per marked edge (empty: one label)
+  std::vector<char> corner;                         // per vertex, marked corners (empty: none)
+  double feature_angle = 60;                        // degrees
+  bool detect_feature_edges = true;                 // sharp edges are features too
+  // A surface vertex may leave the input surface by this distance (0: it
+  // stays on it); it then moves freely in 3D and is pulled back within it.
+  double surface_tolerance = 0;
+  bool project = true; // false: vertices move in their frames, never pulled back
+  // Each surface or curve vertex may change the enclosed volume by its share
+  // (by boundary area) of volume_tolerance * reference_volume, in total over
+  // the run (infinity: no bound). Faces must be oriented consistently
+  // (outwards) for the volume to be measured.
+  double volume_tolerance = std::numeric_limits<double>::infinity();
+  double reference_volume = 0;
+  std::vector<float> budget_weight; // per vertex, scales its share (empty: 1)
+};
+
+class Boundary_geometry
+{
+  using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+  using Triangles = std::vector<K::Triangle_3>;
+  using Segments = std::vector<K::Segment_3>;
+  using Triangle_tree = CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_triangle_primitive<K, Triangles::const_iterator>>>;
+  using Segment_tree = CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_segment_primitive<K, Segments::const_iterator>>>;
+
+public:
+  enum Vertex_class : std::uint8_t { INTERIOR = 0, SURFACE, CURVE, CORNER };
+  static constexpr double curve_corner_angle = 30.0; // degrees
+
+  /// `motion` is updated: a movable vertex of the boundary (motion != 0) gets
+  /// 2 on a surface (3 with a surface tolerance), 1 on a curve, 0 at a
+  /// corner. `points` must be the array the kernel moves: the volume bound
+  /// reads the current positions from it.
+  Boundary_geometry(const std::vector<Vec3>& points, const Boundary_description& d, std::vector<std::uint8_t>& motion)
+    : current_(&points), tolerance_(d.surface_tolerance), project_(d.project)
+  {
+    const std::size_t n = points.size(), nf = d.faces.size();
+    class_.assign(n, INTERIOR);
+    home_.assign(n, -1);
+    frames_.assign(n, Vec3{0, 0, 0});
+    auto face_label = [&](std::size_t f) { return d.face_label.empty() ? 0LL : d.face_label[f]; };
+    const double pi = 3.14159265358979323846;
+    const double cos_feature = std::cos(d.feature_angle * pi / 180);
+    const double half = d.feature_angle * pi / 360;
+    const double spread_bound = d.feature_angle >= 180 ? 1e300 : std::tan(half) * std::tan(half);
+
+    std::vector<Vec3> area(nf); // twice the area, along the normal
+    for(std::size_t f = 0; f < nf; ++f)
+    {
+      const auto& t = d.faces[f];
+      area[f] = cross(points[t[1]] - points[t[0]], points[t[2]] - points[t[0]]);
+    }
+
+    // Feature edges and patches.
+    std::vector<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t>> uses; // (a, b, face), a < b
+    uses.reserve(3 * nf);
+    for(std::size_t f = 0; f < nf; ++f)
+      for(int i = 0; i < 3; ++i)
+      {
+        std::uint32_t a = d.faces[f][i], b = d.faces[f][(i + 1) % 3];
+        if(a > b) std::swap(a, b);
+        uses.emplace_back(a, b, std::uint32_t(f));
+      }
+    std::sort(uses.begin(), uses.end());
+    std::vector<std::uint32_t> parent(nf);
+    for(std::size_t f = 0; f < nf; ++f) parent[f] = std::uint32_t(f);
+    const long long detected = LLONG_MIN;
+    std::vector<std::tuple<std::uint32_t, std::uint32_t, long long>> features; // (a, b, label)
+    for(std::size_t i = 0; i < uses.size();)
+    {
+      std::size_t j = i + 1;
+      while(j < uses.size() && std::get<0>(uses[j]) == std::get<0>(uses[i]) && std::get<1>(uses[j]) == std::get<1>(uses[i])) ++j;
+      bool feature = j - i != 2;
+      if(!feature)
+      {
+        const std::uint32_t f0 = std::get<2>(uses[i]), f1 = std::get<2>(uses[i + 1]);
+        feature = face_label(f0) != face_label(f1);
+        // Consistently oriented neighbours traverse their edge in opposite
+        // directions; faces of an interface may be oriented either way, so
+        // flip one normal where they do not.
+        if(!feature && d.detect_feature_edges)
+        {
+          double c = dot(area[f0], area[f1]) / std::sqrt(squared_length(area[f0]) * squared_length(area[f1]));
+          if(same_direction(d.faces[f0], d.faces[f1], std::get<0>(uses[i]), std::get<1>(uses[i]))) c = -c;
+          feature = !(c >= cos_feature);
+        }
+        if(!feature) parent[find(parent, f0)] = find(parent, f1);
+      }
+      if(feature) features.emplace_back(std::get<0>(uses[i]), std::get<1>(uses[i]), detected);
+      i = j;
+    }
+    for(std::size_t e = 0; e < d.marked_edges.size(); ++e)
+    {
+      std::uint32_t a = d.marked_edges[e][0], b = d.marked_edges[e][1];
+      if(a > b) std::swap(a, b);
+      features.emplace_back(a, b, d.edge_label.empty() ? 0LL : d.edge_label[e]);
+    }
+    // One entry per edge; a marked label wins over a detected one.
+    std::sort(features.begin(), features.end(), [](const auto& x, const auto& y) {
+      return std::tie(std::get<0>(x), std::get<1>(x)) < std::tie(std::get<0>(y), std::get<1>(y)) ||
+             (std::tie(std::get<0>(x), std::get<1>(x)) == std::tie(std::get<0>(y), std::get<1>(y)) &&
+              std::get<2>(x) > std::get<2>(y));
+    });
+    features.erase(std::unique(features.begin(), features.end(),
+                               [](const auto& x, const auto& y) {
+                                 return std::get<0>(x) == std::get<0>(y) && std::get<1>(x) == std::get<1>(y);
+                               }),
+                   features.end());
+
+    std::vector<int> patch(nf);
+    {
+      std::vector<int> number(nf, -1);
+      int patches = 0;
+      for(std::size_t f = 0; f < nf; ++f)
+      {
+        const std::uint32_t r = find(parent, std::uint32_t(f));
+        if(number[r] < 0) number[r] = patches++;
+        patch[f] = number[r];
+      }
+      patch_triangles_.resize(patches);
+      patch_normals_.resize(patches);
+    }
+
+    // Per vertex: normal tensor, patch, feature edges.
+    std::vector<Sym3> tensor(n, Sym3{0, 0, 0, 0, 0, 0});
+    std::vector<int> vertex_patch(n, -1);
+    std::vector<char> several_patches(n, 0), on_face(n, 0);
+    auto P = [&](std::uint32_t v) { return K::Point_3(points[v][0], points[v][1], points[v][2]); };
+    for(std::size_t f = 0; f < nf; ++f)
+    {
+      const double len = std::sqrt(squared_length(area[f]));
+      const Vec3 unit = len > 0 ? (1.0 / len) * area[f] : Vec3{0, 0, 0};
+      const auto& t = d.faces[f];
+      patch_triangles_[patch[f]].push_back(K::Triangle_3(P(t[0]), P(t[1]), P(t[2])));
+      patch_normals_[patch[f]].push_back(unit);
+      for(std::uint32_t v : t)
+      {
+        add_outer(tensor[v], 0.5 * len, unit);
+        on_face[v] = 1;
+        if(vertex_patch[v] >= 0 && vertex_patch[v] != patch[f]) several_patches[v] = 1;
+        vertex_patch[v] = patch[f];
+      }
+    }
+    const std::uint32_t none = UINT32_MAX;
+    std::vector<std::uint32_t> feature_count(n, 0);
+    std::vector<std::array<std::uint32_t, 2>> vertex_features(n, {none, none});
+    for(std::size_t e = 0; e < features.size(); ++e)
+      for(std::uint32_t v : {std::get<0>(features[e]), std::get<1>(features[e])})
+      {
+        if(feature_count[v] < 2) vertex_features[v][feature_count[v]] = std::uint32_t(e);
+        ++feature_count[v];
+      }
+    auto other_end = [&](std::uint32_t e, std::uint32_t v) {
+      return std::get<0>(features[e]) == v ? std::get<1>(features[e]) : std::get<0>(features[e]);
+    };
+
+    // Classes.
+    const double cos_turn = std::cos(curve_corner_angle * pi / 180);
+    for(std::size_t v = 0; v < n; ++v)
+    {
+      if(!on_face[v] && feature_count[v] == 0) continue;
+      double lambda[3];
+      Vec3 axis[3];
+      symmetric_eigen(tensor[v], lambda, axis);
+      Vertex_class c = CORNER;
+      if(!d.corner.empty() && d.corner[v]) c = CORNER;
+      else if(feature_count[v] == 0)
+      {
+        if(!several_patches[v] && lambda[0] > 0 && lambda[1] <= spread_bound * lambda[0])
+        {
+          c = SURFACE;
+          frames_[v] = axis[0];
+          home_[v] = vertex_patch[v];
+        }
+      }
+      else if(feature_count[v] == 2)
+      {
+        const std::uint32_t e0 = vertex_features[v][0], e1 = vertex_features[v][1];
+        const Vec3& a = points[other_end(e0, std::uint32_t(v))];
+        const Vec3& b = points[other_end(e1, std::uint32_t(v))];
+        const Vec3 u = points[v] - a, w = b - points[v];
+        const double uw = std::sqrt(squared_length(u) * squared_length(w));
+        const bool straight = uw > 0 && dot(u, w) >= cos_turn * uw;
+        const bool flat = !on_face[v] || lambda[2] <= spread_bound * lambda[0];
+        if(std::get<2>(features[e0]) == std::get<2>(features[e1]) && straight && flat)
+        {
+          c = CURVE;
+          const Vec3 t = b - a;
+          frames_[v] = (1.0 / std::sqrt(squared_length(t))) * t;
+        }
+      }
+      class_[v] = c;
+      if(motion[v] != 0) motion[v] = c == SURFACE ? (tolerance_ > 0 ? 3 : 2) : c == CURVE ? 1 : 0;
+    }
+    on_geometry_.resize(n);
+    for(std::size_t v = 0; v < n; ++v) on_geometry_[v] = class_[v] == SURFACE || class_[v] == CURVE;
+
+    // The volume bound: each vertex's fan of faces (the two other vertices,
+    // in the face's orientation) and its share of the budget.
+    if(d.volume_tolerance < std::numeric_limits<double>::infinity() && nf > 0)
+    {
+      fan_offsets_.assign(n + 1, 0);
+      for(const auto& t : d.faces)
+        for(std::uint32_t v : t) ++fan_offsets_[v + 1];
+      for(std::size_t v = 0; v < n; ++v) fan_offsets_[v + 1] += fan_offsets_[v];
+      fan_.resize(fan_offsets_[n]);
+      std::vector<std::uint32_t> fill(fan_offsets_.begin(), fan_offsets_.end() - 1);
+      budget_.assign(n, 0.0);
+      for(std::size_t f = 0; f < nf; ++f)
+      {
+        const auto& t = d.faces[f];
+        const double a = 0.5 * std::sqrt(squared_length(area[f]));
+        for(int i = 0; i < 3; ++i)
+        {
+          fan_[fill[t[i]]++] = {t[(i + 1) % 3], t[(i + 2) % 3]};
+          budget_[t[i]] += a / 3;
+        }
+      }
+      double total = 0;
+      for(std::size_t v = 0; v < n; ++v)
+      {
+        if(!d.budget_weight.empty()) budget_[v] *= d.budget_weight[v];
+        total += budget_[v];
+      }
+      const double density = total > 0 ? d.volume_tolerance * d.reference_volume / total : 0;
+      for(double& b : budget_) b *= density;
+      committed_.assign(n, 0.0);
+      pending_.assign(n, 0.0);
+    }
+
+    // Curves: feature edges joined at curve vertices.
+    std::vector<std::uint32_t> curve_parent(features.size());
+    for(std::size_t e = 0; e < features.size(); ++e) curve_parent[e] = std::uint32_t(e);
+    for(std::size_t v = 0; v < n; ++v)
+      if(class_[v] == CURVE)
+        curve_parent[find(curve_parent, vertex_features[v][0])] = find(curve_parent, vertex_features[v][1]);
+    std::vector<int> curve_number(features.size(), -1);
+    for(std::size_t e = 0; e < features.size(); ++e)
+    {
+      const std::uint32_t r = find(curve_parent, std::uint32_t(e));
+      if(curve_number[r] < 0)
+      {
+        curve_number[r] = int(curve_segments_.size());
+        curve_segments_.emplace_back();
+      }
+      curve_segments_[curve_number[r]].push_back(K::Segment_3(P(std::get<0>(features[e])), P(std::get<1>(features[e]))));
+    }
+    for(std::size_t v = 0; v < n; ++v)
+      if(class_[v] == CURVE) home_[v] = curve_number[find(curve_parent, vertex_features[v][0])];
+
+    // Search trees, on the input positions; only homes of movable vertices need one.
+    std::vector<char> patch_used(patch_triangles_.size(), 0), curve_used(curve_segments_.size(), 0);
+    for(std::size_t v = 0; v < n; ++v)
+    {
+      if(class_[v] == SURFACE) patch_used[home_[v]] = 1;
+      if(class_[v] == CURVE) curve_used[home_[v]] = 1;
+    }
+    patch_trees_.resize(patch_triangles_.size());
+    for(std::size_t p = 0; p < patch_triangles_.size(); ++p)
+      if(patch_used[p])
+      {
+        patch_trees_[p] = std::make_unique<Triangle_tree>(patch_triangles_[p].begin(), patch_triangles_[p].end());
+        patch_trees_[p]->accelerate_distance_queries();
+        // The first query builds the search structure: do it now, before concurrent use.
+        patch_trees_[p]->closest_point(patch_triangles_[p].front().vertex(0));
+      }
+    curve_trees_.resize(curve_segments_.size());
+    for(std::size_t c = 0; c < curve_segments_.size(); ++c)
+      if(curve_used[c])
+      {
+        curve_trees_[c] = std::make_unique<Segment_tree>(curve_segments_[c].begin(), curve_segments_[c].end());
+        curve_trees_[c]->accelerate_distance_queries();
+        curve_trees_[c]->closest_point(curve_segments_[c].front().source());
+      }
+  }
+
+  const std::vector<Vec3>& frames() const { return frames_; }
+  const std::vector<std::uint8_t>& on_geometry() const { return on_geometry_; }
+  Vertex_class vertex_class(std::size_t v) const { return Vertex_class(class_[v]); }
+  std::size_t number_of_curves() const { return curve_segments_.size(); }
+  std::size_t number_of_patches() const { return patch_triangles_.size(); }
+
+  /// Where vertex v, asked to move to `p`, goes: onto its input geometry (or
+  /// within the surface tolerance of it), with the move shortened if it would
+  /// spend more than what is left of v's volume budget; `frame` is the
+  /// geometry's frame there. Thread-safe for distinct vertices.
+  Vec3 project(std::uint32_t v, const Vec3& p, Vec3& frame)
+  {
+    Vec3 q = place(v, p, frame);
+    if(budget_.empty()) return q;
+    const Vec3& x = (*current_)[v];
+    double change = volume_change(v, x, q);
+    const double spent = committed_[v], bound = budget_[v];
+    if(std::abs(spent + change) > bound)
+    {
+      double s = change > 0 ? (bound - spent) / change : (-bound - spent) / change;
+      s = (std::min)(1.0, (std::max)(0.0, s));
+      q = s > 0 ? place(v, x + s * (q - x), frame) : x;
+      change = volume_change(v, x, q);
+      if(std::abs(spent + change) > bound)
+      {
+        q = x;
+        change = 0;
+      }
+    }
+    pending_[v] = change;
+    return q;
+  }
+
+  /// Records that vertex v's last projected move was applied.
+  void accept(std::uint32_t v)
+  {
+    if(!budget_.empty()) committed_[v] += pending_[v];
+  }
+
+  /// The closest point to `p` on the input geometry of vertex v (its patch or
+  /// its curve) and the frame there: the unit normal of the input face, or
+  /// the unit direction of the input segment.
+  Vec3 closest_point(std::uint32_t v, const Vec3& p, Vec3& frame) const
+  {
+    const K::Point_3 q(p[0], p[1], p[2]);
+    if(class_[v] == SURFACE)
+    {
+      const auto hit = patch_trees_[home_[v]]->closest_point_and_primitive(q);
+      frame = patch_normals_[home_[v]][std::size_t(hit.second - patch_triangles_[home_[v]].begin())];
+      return Vec3{hit.first.x(), hit.first.y(), hit.first.z()};
+    }
+    if(class_[v] == CURVE)
+    {
+      const auto hit = curve_trees_[home_[v]]->closest_point_and_primitive(q);
+      const K::Vector_3 t = hit.second->to_vector();
+      const double len = std::sqrt(t.squared_length());
+      if(len > 0) frame = Vec3{t.x() / len, t.y() / len, t.z() / len};
+      return Vec3{hit.first.x(), hit.first.y(), hit.first.z()};
+    }
+    return p;
+  }
+
+  /// Distance from vertex v at `p` to its input geometry (0 off the boundary and at corners).
+  double distance_to_input(std::uint32_t v, const Vec3& p) const
+  {
+    const K::Point_3 q(p[0], p[1], p[2]);
+    if(class_[v] == SURFACE) return std::sqrt(patch_trees_[home_[v]]->squared_distance(q));
+    if(class_[v] == CURVE) return std::sqrt(curve_trees_[home_[v]]->squared_distance(q));
+    return 0;
+  }
+
+  /// Largest distance from a surface or curve vertex to its input geometry.
+  double max_distance_to_input(const std::vector<Vec3>& points) const
+  {
+    double worst = 0;
+    for(std::size_t v = 0; v < points.size(); ++v)
+      worst = (std::max)(worst, distance_to_input(std::uint32_t(v), points[v]));
+    return worst;
+  }
+
+private:
+  Vec3 place(std::uint32_t v, const Vec3& p, Vec3& frame) const
+  {
+    if(!project_) return p;
+    const Vec3 q = closest_point(v, p, frame);
+    if(tolerance_ <= 0 || class_[v] != SURFACE) return q;
+    const Vec3 off = p - q;
+    const double len = std::sqrt(squared_length(off));
+    return len <= tolerance_ ? p : q + (tolerance_ / len) * off;
+  }
+
+  // Change of the enclosed volume when v moves from x to y, its neighbours staying.
+  double volume_change(std::uint32_t v, const Vec3& x, const Vec3& y) const
+  {
+    Vec3 a{0, 0, 0};
+    const std::vector<Vec3>& pts = *current_;
+    for(std::uint32_t i = fan_offsets_[v]; i < fan_offsets_[v + 1]; ++i)
+      a += cross(pts[fan_[i][0]] - x, pts[fan_[i][1]] - x);
+    return dot(y - x, a) / 6;
+  }
+
+  static std::uint32_t find(std::vector<std::uint32_t>& parent, std::uint32_t x)
+  {
+    while(parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  // True if faces f and g both traverse the edge (a, b) in the same direction.
+  static bool same_direction(const std::array<std::uint32_t, 3>& f, const std::array<std::uint32_t, 3>& g,
+                             std::uint32_t a, std::uint32_t b)
+  {
+    auto forward = [&](const std::array<std::uint32_t, 3>& t) {
+      for(int i = 0; i < 3; ++i)
+        if(t[i] == a && t[(i + 1) % 3] == b) return true;
+      return false;
+    };
+    return forward(f) == forward(g);
+  }
+
+  const std::vector<Vec3>* current_;
+  double tolerance_;
+  bool project_;
+  std::vector<std::uint8_t> class_, on_geometry_;
+  std::vector<std::uint32_t> fan_offsets_;
+  std::vector<std::array<std::uint32_t, 2>> fan_;
+  std::vector<double> budget_, committed_, pending_;
+  std::vector<int> home_; // patch of a surface vertex, curve of a curve vertex
+  std::vector<Vec3> frames_;
+  std::vector<Triangles> patch_triangles_;
+  std::vector<std::vector<Vec3>> patch_normals_;
+  std::vector<Segments> curve_segments_;
+  std::vector<std::unique_ptr<Triangle_tree>> patch_trees_;
+  std::vector<std::unique_ptr<Segment_tree>> curve_trees_;
+};
+
+} // namespace internal
+} // namespace Variational_mesh_optimization
+} // namespace CGAL
+
+#endif

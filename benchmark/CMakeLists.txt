@@ -1,2 +1,4 @@
 add_executable(benchmark_tetrahedral benchmark_tetrahedral.cpp)
 target_link_libraries(benchmark_tetrahedral PRIVATE vmo_tools)
+add_executable(benchmark_table1 benchmark_table1.cpp)
+target_link_libraries(benchmark_table1 PRIVATE vmo_tools)

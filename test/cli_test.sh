@@ -186,6 +186,28 @@ if [ -n "$data" ] && [ -f "$data/meshes/hand.off" ]; then
   if "$vmo" mesh "$data/meshes/hand.off" -o hand.mesh --size 0.1 > out.txt 2> err.txt && "$vmo" quality hand.mesh > /dev/null; then ok; else bad "mesh: $(cat err.txt)"; fi
   if "$vmo" mesh "$data/meshes/hand.off" -o hand-tetgen.mesh --size 0.1 --tetgen > out.txt 2> err.txt && "$vmo" quality hand-tetgen.mesh > /dev/null; then ok; else bad "mesh --tetgen: $(cat err.txt)"; fi
   if "$vmo" optimize hand.mesh -o hand-opt.mesh > /dev/null 2> err.txt; then ok; else bad "optimize hand: $(cat err.txt)"; fi
+  # A mesh with features: Edges and Corners come out of vmo mesh --features
+  # and steer vmo optimize (corners stay, curve vertices slide along curves).
+  if "$vmo" mesh "$data/meshes/fandisk.off" -o fandisk.mesh --features > out.txt 2> err.txt &&
+     "$vmo" optimize fandisk.mesh -o fandisk-opt.mesh --report fandisk.json > /dev/null 2>> err.txt; then ok; else bad "fandisk with features: $(cat err.txt)"; fi
+  python3 - <<'PY' && ok || bad "fandisk: features not kept"
+import json
+def read(path):
+    t = [w for l in open(path) for w in l.split('#')[0].split()]
+    iv = t.index("Vertices"); n = int(t[iv + 1])
+    v = [t[iv + 2 + 4 * i: iv + 5 + 4 * i] for i in range(n)]
+    ic = t.index("Corners"); corners = [int(x) - 1 for x in t[ic + 2: ic + 2 + int(t[ic + 1])]]
+    return v, corners
+a, corners = read("fandisk.mesh")
+b, _ = read("fandisk-opt.mesh")
+assert corners and all(a[c] == b[c] for c in corners)
+r = json.load(open("fandisk.json"))
+assert r["vertices"]["curve"] > 100, r["vertices"]
+assert r["max_distance_to_input_boundary_relative"] <= 1e-6
+assert r["max_relative_volume_change"] < 1e-3
+assert r["after"]["min_dihedral_angle"] >= r["before"]["min_dihedral_angle"]
+assert r["after"]["inverted_or_flat"] == 0
+PY
   printf 'OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' > open.off
   expect_fail "open surface" 1 "open.off: the surface is not closed" "$vmo" mesh open.off -o o.mesh
   expect_fail "missing surface" 1 "none.off: cannot read a surface mesh" "$vmo" mesh none.off -o o.mesh

@@ -2,10 +2,12 @@
 // front end on a raw Mesh_3 mesh of a real CGAL sample (validity of every
 // finite cell with CGAL's exact predicate, fixed vertices and connectivity
 // kept, worst angle raised), the worst-element guard on an already optimized
-// Mesh_3 mesh, and the array front end on random Delaunay tetrahedralizations.
+// Mesh_3 mesh, the array front end on random Delaunay tetrahedralizations,
+// and sliding on a Mesh_3 mesh with protected features (fandisk).
 #include "mesh_generation.h"
 #include "test_support.h"
 
+#include <CGAL/AABB_segment_primitive.h>
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
@@ -70,7 +72,8 @@ struct Cell_record
   double min_angle_all = 180, max_angle_all = 0;
 };
 
-static Cell_record inspect(const C3T3& c3t3)
+template <class Complex>
+static Cell_record inspect(const Complex& c3t3)
 {
   const auto& tr = c3t3.triangulation();
   Cell_record r;
@@ -328,6 +331,74 @@ static void test_random_delaunay_meshes()
   }
 }
 
+// A Mesh_3 mesh with protected features (fandisk, detect_features at 60
+// degrees): with the boundary sliding, corners do not move, curve vertices
+// stay on the input curves (the edges in the complex), surface vertices on
+// the input surface, no finite cell is inverted, and the worst angle is
+// better than with the boundary fixed.
+static void test_c3t3_with_features(const std::string& file)
+{
+  vmo_tools::Surface surface;
+  try { surface = vmo_tools::read_closed_surface(file); }
+  catch(const std::exception& e)
+  {
+    std::printf("%s\n", e.what());
+    CHECK(false);
+    return;
+  }
+  const double diagonal = vmo_tools::bounding_box_diagonal(surface), size = diagonal / 30;
+  vmo_tools::Feature_c3t3 fixed, sliding;
+  vmo_tools::make_raw_mesh_3_with_features(surface, size, fixed);
+  vmo_tools::make_raw_mesh_3_with_features(surface, size, sliding);
+  auto& tr = sliding.triangulation();
+  using Triangle = K::Triangle_3;
+  using Segment = K::Segment_3;
+  std::vector<Triangle> facets;
+  std::vector<Segment> curves;
+  for(auto f = sliding.facets_in_complex_begin(); f != sliding.facets_in_complex_end(); ++f) facets.push_back(tr.triangle(*f));
+  for(auto e = sliding.edges_in_complex_begin(); e != sliding.edges_in_complex_end(); ++e)
+    curves.push_back(Segment(tr.point(e->first->vertex(e->second)).point(), tr.point(e->first->vertex(e->third)).point()));
+  CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>>> facet_tree(
+    facets.begin(), facets.end());
+  CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_segment_primitive<K, std::vector<Segment>::const_iterator>>> curve_tree(
+    curves.begin(), curves.end());
+  std::map<vmo_tools::Feature_c3t3::Vertex_handle, Point> start;
+  for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v) start[v] = tr.point(v).point();
+  CHECK(!curves.empty() && sliding.number_of_vertices_in_complex() > 0);
+
+  CGAL::variational_optimize_mesh_3(fixed, CGAL::parameters::number_of_iterations(10));
+  CGAL::variational_optimize_mesh_3(sliding, VMO::parameters::fixed_boundary(false).number_of_iterations(10));
+  const Cell_record f = inspect(fixed), s = inspect(sliding);
+  CHECK(s.invalid_finite_cells == 0 && f.invalid_finite_cells == 0);
+  bool corners_kept = true;
+  double off_curve = 0, off_surface = 0;
+  std::size_t curve_moved = 0, surface_moved = 0;
+  for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v)
+  {
+    const Point p = tr.point(v).point();
+    const int d = sliding.in_dimension(v);
+    if(d == 0 && p != start[v]) corners_kept = false;
+    if(d == 1)
+    {
+      off_curve = (std::max)(off_curve, std::sqrt(curve_tree.squared_distance(p)));
+      curve_moved += p != start[v];
+    }
+    if(d == 2)
+    {
+      off_surface = (std::max)(off_surface, std::sqrt(facet_tree.squared_distance(p)));
+      surface_moved += p != start[v];
+    }
+  }
+  CHECK(corners_kept);
+  CHECK(curve_moved > 20 && surface_moved > 100);
+  CHECK_MSG(off_curve <= 1e-6 * diagonal, "a curve vertex is %.3g off its input curve", off_curve);
+  CHECK_MSG(off_surface <= 1e-6 * diagonal, "a surface vertex is %.3g off the input surface", off_surface);
+  CHECK_MSG(s.min_angle_all > f.min_angle_all, "min dihedral: fixed %.2f, sliding %.2f", f.min_angle_all, s.min_angle_all);
+  std::printf("features (%s): %zu curve and %zu surface vertices moved; min / max dihedral fixed %.2f / %.2f, "
+              "sliding %.2f / %.2f\n", file.c_str(), curve_moved, surface_moved, f.min_angle_all, f.max_angle_all,
+              s.min_angle_all, s.max_angle_all);
+}
+
 int main(int argc, char** argv)
 {
   const std::string file = argc > 1 ? argv[1] : "hand.off";
@@ -349,5 +420,7 @@ int main(int argc, char** argv)
   test_guard_on_optimized_mesh(surface, size);
   test_c3t3_sliding(surface, size);
   test_random_delaunay_meshes();
+  const std::size_t slash = file.find_last_of('/');
+  test_c3t3_with_features((slash == std::string::npos ? std::string() : file.substr(0, slash + 1)) + "fandisk.off");
   return vmo_test::finish();
 }

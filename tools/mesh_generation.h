@@ -22,6 +22,7 @@
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
 #include <CGAL/Polyhedral_mesh_domain_3.h>
+#include <CGAL/Polyhedral_mesh_domain_with_features_3.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/boost/graph/helpers.h>
 #include <CGAL/make_mesh_3.h>
@@ -32,6 +33,7 @@
 #endif
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 namespace vmo_tools {
@@ -117,9 +119,42 @@ inline Medit_mesh raw_mesh_3(const Surface& sm, double size)
   return CGAL::Variational_mesh_optimization::IO::c3t3_to_medit(c3t3);
 }
 
+// Domains with sharp features (CGAL's detect_features at 60 degrees): the
+// mesh protects them, so it has curves (edges in the complex) and corners.
+using Feature_domain = CGAL::Polyhedral_mesh_domain_with_features_3<Kernel, Surface>;
+using Feature_tr = CGAL::Mesh_triangulation_3<Feature_domain, CGAL::Default, CGAL::Sequential_tag>::type;
+using Feature_c3t3 = CGAL::Mesh_complex_3_in_triangulation_3<Feature_tr, Feature_domain::Corner_index,
+                                                              Feature_domain::Curve_index>;
+
+inline void make_raw_mesh_3_with_features(const Surface& sm, double size, Feature_c3t3& c3t3)
+{
+  Feature_domain domain(sm);
+  domain.detect_features(60);
+  namespace P = CGAL::parameters;
+  using Feature_criteria = CGAL::Mesh_criteria_3<Feature_tr>;
+#if CGAL_VERSION_MAJOR >= 6
+  Feature_criteria criteria(P::edge_size(size).facet_angle(25).facet_size(size).facet_distance(size / 10)
+                              .cell_radius_edge_ratio(3).cell_size(size));
+  c3t3 = CGAL::make_mesh_3<Feature_c3t3>(domain, criteria, P::no_perturb().no_exude().no_odt().no_lloyd());
+#else
+  Feature_criteria criteria(P::edge_size = size, P::facet_angle = 25, P::facet_size = size,
+                            P::facet_distance = size / 10, P::cell_radius_edge_ratio = 3, P::cell_size = size);
+  c3t3 = CGAL::make_mesh_3<Feature_c3t3>(domain, criteria, P::no_perturb(), P::no_exude(), P::no_odt(), P::no_lloyd());
+#endif
+}
+
+inline Medit_mesh raw_mesh_3_with_features(const Surface& sm, double size)
+{
+  Feature_c3t3 c3t3;
+  make_raw_mesh_3_with_features(sm, size, c3t3);
+  return CGAL::Variational_mesh_optimization::IO::c3t3_to_medit(c3t3);
+}
+
 #ifdef VMO_WITH_TETGEN
 /// TetGen's quality mesh (radius-edge bound 1.4, volume bound from `size`).
-inline Medit_mesh tetgen_mesh(const Surface& sm, double size)
+/// With `keep_surface` (TetGen's Y switch) the surface triangles are kept as
+/// they are; without, TetGen refines them too (for a cube given by 12 triangles).
+inline Medit_mesh tetgen_mesh(const Surface& sm, double size, bool keep_surface = true)
 {
   tetgenio in, out;
   in.firstnumber = 0;
@@ -156,7 +191,9 @@ inline Medit_mesh tetgen_mesh(const Surface& sm, double size)
     ++f;
   }
   const double volume = size * size * size / (6 * std::sqrt(2.0));
-  std::string switches = "pq1.4a" + std::to_string(volume) + "QY";
+  char bound[64];
+  std::snprintf(bound, sizeof bound, "%.6g", volume); // std::to_string would keep 6 decimals only
+  std::string switches = std::string("pq1.4a") + bound + (keep_surface ? "QY" : "Q");
   std::vector<char> sw(switches.begin(), switches.end());
   sw.push_back('\0');
   try { tetrahedralize(sw.data(), &in, &out); }

@@ -47,7 +47,7 @@ const char* usage_text =
   "               [--surface-tolerance D] [--volume-tolerance F] [--sizing neighbours|uniform|H]\n"
   "               [--threads T] [--report REPORT.json]\n"
   "  vmo quality IN.mesh [--json]\n"
-  "  vmo mesh SURFACE.off -o OUT.mesh [--size H] [--tetgen] [--fill-holes]\n"
+  "  vmo mesh SURFACE.off -o OUT.mesh [--size H] [--tetgen | --features] [--fill-holes]\n"
   "  vmo demo [DIR]\n"
   "Meshes are ASCII MEDIT files. By default boundary vertices slide on the input\n"
   "boundary: patches from the references of the Triangles and edges sharper than\n"
@@ -492,7 +492,8 @@ int run_quality(Arguments args)
   return 0;
 }
 
-Medit_mesh generate(const std::string& surface_file, double size, bool tetgen, bool fill_holes = false)
+Medit_mesh generate(const std::string& surface_file, double size, bool tetgen, bool fill_holes = false,
+                    bool features = false)
 {
   const vmo_tools::Surface sm = vmo_tools::read_closed_surface(surface_file, fill_holes);
   if(size <= 0) size = vmo_tools::default_size(sm);
@@ -505,6 +506,8 @@ Medit_mesh generate(const std::string& surface_file, double size, bool tetgen, b
     throw Usage_error("this vmo was built without TetGen");
 #endif
   }
+  else if(features)
+    m = vmo_tools::raw_mesh_3_with_features(sm, size);
   else
     m = vmo_tools::raw_mesh_3(sm, size);
   if(m.tetrahedra.empty()) throw File_error(surface_file + ": meshing produced no tetrahedra (is the surface closed and consistently oriented?)");
@@ -516,12 +519,13 @@ int run_mesh(Arguments args)
 {
   std::string input, output;
   double size = 0;
-  bool tetgen = false, fill_holes = false;
+  bool tetgen = false, fill_holes = false, features = false;
   while(args.more())
   {
     const std::string s = args.next();
     if(s == "-o" || s == "--output") output = args.value(s);
     else if(s == "--fill-holes") fill_holes = true;
+    else if(s == "--features") features = true;
     else if(s == "--size")
     {
       size = parse_number(s, args.value(s));
@@ -533,11 +537,12 @@ int run_mesh(Arguments args)
     else throw Usage_error("unexpected argument '" + s + "'");
   }
   if(input.empty()) throw Usage_error("missing input surface");
+  if(tetgen && features) throw Usage_error("--features works with Mesh_3 only, not with --tetgen");
   check_output_path(input, output);
-  const Medit_mesh m = generate(input, size, tetgen, fill_holes);
+  const Medit_mesh m = generate(input, size, tetgen, fill_holes, features);
   VMO::IO::write_medit_atomically(output, m);
-  std::printf("%s: %zu vertices, %zu tetrahedra, %zu boundary triangles\n", output.c_str(), m.vertices.size(),
-              m.tetrahedra.size(), m.triangles.size());
+  std::printf("%s: %zu vertices, %zu tetrahedra, %zu boundary triangles, %zu feature edges, %zu corners\n",
+              output.c_str(), m.vertices.size(), m.tetrahedra.size(), m.triangles.size(), m.edges.size(), m.corners.size());
   return 0;
 }
 

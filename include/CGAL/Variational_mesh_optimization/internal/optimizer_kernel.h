@@ -548,7 +548,7 @@ private:
     for(const auto& [c, e] : bad)
       for(std::uint32_t v : elements_[e])
       {
-        if(motion_[v] != 3 || blocked[v] || (boundary_ && boundary_->on_geometry[v])) continue;
+        if(motion_[v] == 0 || blocked[v]) continue;
         chosen.push_back(v);
         for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
           for(std::uint32_t w : elements_[incidence_[i] / K]) blocked[w] = 1;
@@ -596,17 +596,25 @@ private:
         Element::add_powered_vertex_derivatives(p, int(incidence_[i] % K), opt_.mu, ideal_size(e), 8.0,
                                                 Element::shape_scale(p), g, H);
       }
-      Vec3 d;
-      if(!solve_spd(H, g, d)) return;
+      const Vec3 d = constrained_newton_step(v, g, H);
+      if(d[0] == 0 && d[1] == 0 && d[2] == 0) return;
+      const bool on_geometry = boundary_ && boundary_->on_geometry[v];
       bool improved = false;
       for(double t = 1; t > 1.0 / 64; t *= 0.5)
       {
-        const Vec3 y = x_[v] - t * d;
+        Vec3 y = x_[v] - t * d, frame = on_geometry ? boundary_->frames[v] : Vec3{0, 0, 0};
+        // Boundary vertices go back onto their geometry before the test.
+        if(on_geometry) y = boundary_->project(v, y, frame);
         double a, b;
         // Better smallest angle, and a largest angle no worse than the star's.
-        if(star_quality(v, y, a, b) && a < c_min && b >= (std::min)(c_max, worst_.cos_max_angle))
+        if(y != x_[v] && star_quality(v, y, a, b) && a < c_min && b >= (std::min)(c_max, worst_.cos_max_angle))
         {
           x_[v] = y;
+          if(on_geometry)
+          {
+            boundary_->frames[v] = frame;
+            if(boundary_->accept) boundary_->accept(v);
+          }
           c_min = a;
           c_max = b;
           improved = true;

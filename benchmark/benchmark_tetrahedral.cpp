@@ -1,11 +1,12 @@
 // Benchmark: the variational optimizer against CGAL's Mesh_3 optimizers and
 // a Laplacian smoother, each from the same raw Mesh_3 mesh (regenerated for
 // every method: Mesh_3 is deterministic, and copying a C3T3 is not safe in
-// CGAL 5.5). The boundary is fixed for this optimizer (but in the "sliding
-// surface" row) and for the Laplacian.
+// CGAL 5.5). The boundary is fixed for this optimizer (but in the "sliding"
+// rows) and for the Laplacian.
 //
 // usage: benchmark_tetrahedral [--smoke] [--data DIR] [--models hand,dragon,elephant]
 //                              [--sizes 10000,100000] [--iterations N] [--speed-tets N]
+//                              (models: hand, dragon, elephant, fandisk)
 //                              [--out FILE.md]
 // --speed-tets N adds the speed section: the kernel alone (array front end)
 // on a raw Mesh_3 mesh of the hand with about N tetrahedra, on 1 and 2
@@ -196,6 +197,23 @@ int main(int argc, char** argv)
         CGAL::variational_optimize_mesh_3(
           c, VMO::parameters::mu(1.0).fixed_boundary(false).convergence_tolerance(0.0).number_of_iterations(iterations));
       });
+      run("VMO conformal, sliding, volume unbounded", iterations, [&](C3T3& c) {
+        CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0)
+                                               .fixed_boundary(false)
+                                               .volume_tolerance(1.0)
+                                               .convergence_tolerance(0.0)
+                                               .number_of_iterations(iterations));
+      });
+      // Off the surface by at most 1e-3 of the diagonal: caps can be repaired.
+      const double tolerance = 1e-3 * vmo_tools::bounding_box_diagonal(surface);
+      run("VMO conformal, sliding, surface tolerance 1e-3 diag, volume unbounded", iterations, [&](C3T3& c) {
+        CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0)
+                                               .fixed_boundary(false)
+                                               .surface_tolerance(tolerance)
+                                               .volume_tolerance(1.0)
+                                               .convergence_tolerance(0.0)
+                                               .number_of_iterations(iterations));
+      });
       run("Laplacian, same step control", iterations, [&](C3T3& c) {
         CGAL::variational_optimize_mesh_3(c, VMO::parameters::direction_rule(VMO::Direction_rule::LAPLACIAN)
                                                .worst_element_guard(false)
@@ -254,6 +272,13 @@ int main(int argc, char** argv)
           pipeline(c);
           const double t0 = now();
           CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0).number_of_iterations(iterations));
+          pipeline_vmo_seconds = now() - t0;
+        });
+        rows.back().seconds = pipeline_vmo_seconds;
+        run("  then VMO conformal, sliding surface", iterations, [&](C3T3& c) {
+          pipeline(c);
+          const double t0 = now();
+          CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0).fixed_boundary(false).number_of_iterations(iterations));
           pipeline_vmo_seconds = now() - t0;
         });
         rows.back().seconds = pipeline_vmo_seconds;

@@ -1,7 +1,7 @@
 // vmo: the command-line front end of the variational mesh optimizer.
 //   vmo optimize IN.mesh -o OUT.mesh [options]   improve a MEDIT tetrahedral mesh
 //   vmo quality IN.mesh [--json]                  print its quality measures
-//   vmo mesh SURFACE.off -o OUT.mesh [--size H] [--tetgen]   make a raw mesh to improve
+//   vmo mesh SURFACE.off -o OUT.mesh [--size H] [--tetgen | --features]   make a raw mesh to improve
 //   vmo demo [DIR]                                the main job on CGAL's hand sample
 #include "mesh_generation.h"
 
@@ -614,6 +614,11 @@ int run_demo(Arguments args)
       double(r.after.tetrahedra_with_max_angle_above_170), "%.0f");
   row("mean radius ratio", r.before.mean_radius_ratio, r.after.mean_radius_ratio, "%.4f");
   row("mean inverse mean ratio", r.before.mean_inverse_mean_ratio, r.after.mean_inverse_mean_ratio, "%.4f");
+  std::printf("\nboundary: %zu vertices slid on the surface, %zu along feature curves, %zu stayed; largest distance\n"
+              "to the input boundary %.2g of the bounding-box diagonal; volume change %.3f%%\n",
+              r.result.surface_vertices, r.result.curve_vertices, r.result.fixed_vertices,
+              r.diagonal > 0 ? r.result.max_distance_to_input_boundary / r.diagonal : 0.0,
+              100 * r.result.max_relative_volume_change());
   std::printf("\n%s, %s and %s written; %.2f s\n", raw_file.c_str(), out_file.c_str(), o.report.c_str(), r.seconds);
   return 0;
 }

@@ -277,8 +277,14 @@ static void test_sliding_boundary(const VMO::IO::Medit_mesh& raw, double diagona
     caps += cap[t];
   }
   auto not_cap = [&](std::size_t t) { return !cap[t]; };
+  const auto n_raw = VMO::tetrahedral_mesh_quality(raw.vertices, raw.tetrahedra, not_cap);
   const auto n_fixed = VMO::tetrahedral_mesh_quality(fixed, raw.tetrahedra, not_cap);
   const auto n_slide = VMO::tetrahedral_mesh_quality(sliding, raw.tetrahedra, not_cap);
+  // The guard's bound leaves the caps out, so the other tetrahedra do not
+  // fall to a cap's level: their worst angles do not get worse.
+  CHECK_MSG(n_slide.min_dihedral_angle >= n_raw.min_dihedral_angle && n_slide.max_dihedral_angle <= n_raw.max_dihedral_angle,
+            "tetrahedra that are not caps: raw %.2f / %.2f, sliding %.2f / %.2f", n_raw.min_dihedral_angle,
+            n_raw.max_dihedral_angle, n_slide.min_dihedral_angle, n_slide.max_dihedral_angle);
   CHECK(q_slide.min_dihedral_angle >= q_raw.min_dihedral_angle);
   CHECK(q_slide.max_dihedral_angle <= q_raw.max_dihedral_angle);
   // Sliding is not yet better than the fixed boundary on every measure (see

@@ -174,6 +174,7 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     geometry = std::make_unique<VMO::internal::Boundary_geometry>(mesh.points, boundary, mesh.motion);
     sliding.frames = geometry->frames();
     sliding.on_geometry = geometry->on_geometry();
+    sliding.caps = VMO::internal::cap_elements(mesh.elements, mesh.number_of_energy_elements, boundary.faces);
     VMO::internal::Boundary_geometry* g = geometry.get();
     sliding.project = [g](std::uint32_t v, const Vec3& p, Vec3& frame) { return g->project(v, p, frame); };
     sliding.accept = [g](std::uint32_t v) { g->accept(v); };

@@ -207,6 +207,7 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
     geometry = std::make_unique<internal::Boundary_geometry>(mesh.points, boundary, mesh.motion);
     sliding.frames = geometry->frames();
     sliding.on_geometry = geometry->on_geometry();
+    sliding.caps = internal::cap_elements(mesh.elements, mesh.number_of_energy_elements, boundary.faces);
     internal::Boundary_geometry* g = geometry.get();
     sliding.project = [g](std::uint32_t v, const Vec3& p, Vec3& frame) { return g->project(v, p, frame); };
     sliding.accept = [g](std::uint32_t v) { g->accept(v); };

@@ -132,6 +132,11 @@ struct Boundary_motion
   std::vector<std::uint8_t> on_geometry;
   std::function<Vec3(std::uint32_t vertex, const Vec3& position, Vec3& frame)> project;
   std::function<void(std::uint32_t vertex)> accept;
+  // Elements whose shape the boundary sets (caps: two faces on the surface),
+  // sorted. The guard's bound ignores them, so a stuck cap does not let
+  // every other element fall to its level; each is held to its own worst
+  // angles instead (or to the bound, if that is looser).
+  std::vector<std::uint32_t> caps;
 };
 
 template <class Element>
@@ -172,6 +177,13 @@ public:
     if(opt_.mu < 1) vertex_size_.assign(n, 0.0);
     element_scratch_.assign(elements_.size(), 1.0f);
     step_changed_.assign(n, 1);
+    if(boundary_ && !boundary_->caps.empty())
+    {
+      is_cap_.assign(n_energy_, 0);
+      for(std::uint32_t e : boundary_->caps)
+        if(e < n_energy_) is_cap_[e] = 1;
+      cap_cos_.assign(2 * boundary_->caps.size(), 0.0);
+    }
 
     compute_vertex_sizes();
     Iteration_report report = measure(0);
@@ -212,6 +224,8 @@ public:
     std::vector<double>().swap(vertex_size_);
     std::vector<float>().swap(element_scratch_);
     std::vector<std::uint8_t>().swap(step_changed_);
+    std::vector<std::uint8_t>().swap(is_cap_);
+    std::vector<double>().swap(cap_cos_);
     return result;
   }
 
@@ -240,6 +254,22 @@ private:
     // each vertex's list because elements are visited in order.
     for(std::size_t e = 0; e < elements_.size(); ++e)
       for(int k = 0; k < K; ++k) incidence_[fill[elements_[e][k]]++] = std::uint32_t(e * K + k);
+  }
+
+  // The guard for element e at new positions q: worse than the bound (for a
+  // cap, than its own angles when they are worse than the bound).
+  bool violates_guard(std::size_t e, const Vec3* q) const
+  {
+    if(!opt_.worst_element_guard || e >= n_energy_) return false;
+    double c_min = worst_.guard_cos_min_angle, c_max = worst_.guard_cos_max_angle;
+    if(!is_cap_.empty() && is_cap_[e])
+    {
+      const std::size_t i = std::size_t(std::lower_bound(boundary_->caps.begin(), boundary_->caps.end(), std::uint32_t(e)) -
+                                        boundary_->caps.begin());
+      c_min = (std::max)(c_min, cap_cos_[2 * i]);
+      c_max = (std::min)(c_max, cap_cos_[2 * i + 1]);
+    }
+    return Element::violates_angle_bounds(q, c_min, c_max);
   }
 
   bool is_movable(std::size_t e) const
@@ -426,7 +456,6 @@ private:
       const Vec3 target = boundary_->project(std::uint32_t(v), x_[v] + d, projected_frame[v]);
       d = target - x_[v];
     });
-    const double cos_bound_min_angle = worst_.cos_min_angle, cos_bound_max_angle = worst_.cos_max_angle;
     for(;;)
     {
       parallel_for_each_index(elements_.size(), [&](std::size_t e) {
@@ -436,8 +465,7 @@ private:
         gather_moved(e, q);
         const double measure = Element::signed_measure(q);
         if(!(measure > 0) || (Element::needs_exact_check(q, measure) && !Element::is_positive_exact(q)) ||
-           (opt_.worst_element_guard && e < n_energy_ &&
-            Element::violates_angle_bounds(q, cos_bound_min_angle, cos_bound_max_angle)))
+           violates_guard(e, q))
           element_scratch_[e] = 0.0f;
       });
       const std::size_t stopped = parallel_reduce_index(
@@ -472,8 +500,6 @@ private:
   void control_steps()
   {
     // The guard compares cosines with those measured on the current mesh.
-    const double cos_bound_min_angle = worst_.cos_min_angle;
-    const double cos_bound_max_angle = worst_.cos_max_angle;
     const int scaling_rounds = 12;
     // After the first round only elements with a vertex whose step changed
     // need a new look: the others gave 1 and would give 1 again.
@@ -496,9 +522,7 @@ private:
         const double measure = Element::signed_measure(q);
         if(!(measure > 0) || (Element::needs_exact_check(q, measure) && !Element::is_positive_exact(q)))
         { s = 0.5f; return; }
-        if(opt_.worst_element_guard && e < n_energy_ &&
-           Element::violates_angle_bounds(q, cos_bound_min_angle, cos_bound_max_angle))
-          s = 0.5f;
+        if(violates_guard(e, q)) s = 0.5f;
       });
       const bool last = round >= scaling_rounds;
       const std::size_t changed = parallel_reduce_index(
@@ -557,8 +581,9 @@ private:
   }
 
   // Worst angles of the star of v (as cosines), with v at position y; false
-  // if an element of the star is not valid there.
-  bool star_quality(std::uint32_t v, const Vec3& y, double& c_min, double& c_max) const
+  // if an element of the star is not valid there (or, with `guard`, breaks
+  // the worst-element guard).
+  bool star_quality(std::uint32_t v, const Vec3& y, double& c_min, double& c_max, bool guard = false) const
   {
     c_min = -1;
     c_max = 1;
@@ -571,6 +596,7 @@ private:
       const double measure = Element::signed_measure(p);
       if(!(measure > 0) || (Element::needs_exact_check(p, measure) && !Element::is_positive_exact(p))) return false;
       if(e >= n_energy_) continue;
+      if(guard && violates_guard(e, p)) return false;
       double a, b;
       Element::angle_cosine_extremes(p, a, b);
       c_min = (std::max)(c_min, a);
@@ -607,7 +633,7 @@ private:
         if(on_geometry) y = boundary_->project(v, y, frame);
         double a, b;
         // Better smallest angle, and a largest angle no worse than the star's.
-        if(y != x_[v] && star_quality(v, y, a, b) && a < c_min && b >= (std::min)(c_max, worst_.cos_max_angle))
+        if(y != x_[v] && star_quality(v, y, a, b, true) && a < c_min && b >= (std::min)(c_max, worst_.cos_max_angle))
         {
           x_[v] = y;
           if(on_geometry)
@@ -643,6 +669,7 @@ private:
     double energy = 0;
     double cos_min_angle = -2; // the largest cosine: worst small angle
     double cos_max_angle = 2;  // the smallest cosine: worst large angle
+    double guard_cos_min_angle = -2, guard_cos_max_angle = 2; // the same without the caps
   };
 
   Iteration_report measure(int iteration)
@@ -656,7 +683,15 @@ private:
         const double scale = Element::shape_scale(p);
         element_scratch_[e] = float(scale);
         r.energy = Element::powered_energy(p, opt_.mu, ideal_size(e), opt_.exponent, scale);
-        if(is_movable(e)) Element::angle_cosine_extremes(p, r.cos_min_angle, r.cos_max_angle);
+        if(is_movable(e))
+        {
+          Element::angle_cosine_extremes(p, r.cos_min_angle, r.cos_max_angle);
+          if(is_cap_.empty() || !is_cap_[e])
+          {
+            r.guard_cos_min_angle = r.cos_min_angle;
+            r.guard_cos_max_angle = r.cos_max_angle;
+          }
+        }
         return r;
       },
       [](const Stats& a, const Stats& b) {
@@ -664,9 +699,17 @@ private:
         r.energy = a.energy + b.energy;
         r.cos_min_angle = (std::max)(a.cos_min_angle, b.cos_min_angle);
         r.cos_max_angle = (std::min)(a.cos_max_angle, b.cos_max_angle);
+        r.guard_cos_min_angle = (std::max)(a.guard_cos_min_angle, b.guard_cos_min_angle);
+        r.guard_cos_max_angle = (std::min)(a.guard_cos_max_angle, b.guard_cos_max_angle);
         return r;
       });
     worst_ = s;
+    if(!is_cap_.empty())
+      parallel_for_each_index(boundary_->caps.size(), [&](std::size_t i) {
+        Vec3 p[K];
+        gather(boundary_->caps[i], p);
+        Element::angle_cosine_extremes(p, cap_cos_[2 * i], cap_cos_[2 * i + 1]);
+      });
     Iteration_report report;
     report.iteration = iteration;
     report.energy = s.energy;
@@ -691,6 +734,9 @@ private:
   // control_steps() then uses it for the step scale each element proposes.
   std::vector<float> element_scratch_;
   std::vector<std::uint8_t> step_changed_; // per vertex, during step control
+  std::vector<std::uint8_t> is_cap_;       // per energy element, when the boundary has caps
+  std::vector<double> cap_cos_;            // each cap's own (cos of min angle, cos of max angle)
+
 };
 
 } // namespace internal

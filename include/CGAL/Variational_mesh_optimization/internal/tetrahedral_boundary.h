@@ -136,6 +136,33 @@ Boundary_description tetrahedral_boundary_description(
   return d;
 }
 
+/// The sorted indices of the first `count` tetrahedra with two or more faces
+/// among `faces`: caps, whose shape the surface sets.
+template <class Elements>
+std::vector<std::uint32_t> cap_elements(const Elements& tets, std::size_t count,
+                                        const std::vector<std::array<std::uint32_t, 3>>& faces)
+{
+  std::vector<std::array<std::uint32_t, 3>> keys(faces);
+  for(auto& f : keys) std::sort(f.begin(), f.end());
+  std::sort(keys.begin(), keys.end());
+  std::vector<std::uint32_t> caps;
+  for(std::size_t t = 0; t < count; ++t)
+  {
+    int on_surface = 0;
+    for(int k = 0; k < 4; ++k)
+    {
+      std::array<std::uint32_t, 3> f;
+      int m = 0;
+      for(int j = 0; j < 4; ++j)
+        if(j != k) f[m++] = std::uint32_t(tets[t][j]);
+      std::sort(f.begin(), f.end());
+      on_surface += std::binary_search(keys.begin(), keys.end(), f);
+    }
+    if(on_surface >= 2) caps.push_back(std::uint32_t(t));
+  }
+  return caps;
+}
+
 /// 1 for the vertices of tetrahedra with a dihedral angle below `low` or
 /// above `high` degrees, `other` for the rest: where the volume budget of the
 /// boundary is best spent.

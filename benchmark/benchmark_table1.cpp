@@ -71,41 +71,6 @@ vmo_tools::Surface unit_cube()
   return sm;
 }
 
-void orient_positively(Medit_mesh& m);
-
-// The boundary of a MEDIT tetrahedral mesh as a surface, oriented outwards.
-vmo_tools::Surface boundary_surface(Medit_mesh m)
-{
-  orient_positively(m);
-  std::vector<std::array<std::uint32_t, 4>> tets(m.tetrahedra.size());
-  for(std::size_t t = 0; t < tets.size(); ++t)
-    for(int k = 0; k < 4; ++k) tets[t][k] = std::uint32_t(m.tetrahedra[t][k]);
-  vmo_tools::Surface sm;
-  std::map<std::uint32_t, vmo_tools::Surface::Vertex_index> id;
-  auto vertex = [&](std::uint32_t v) {
-    auto it = id.find(v);
-    if(it == id.end())
-      it = id.emplace(v, sm.add_vertex(vmo_tools::Kernel::Point_3(m.vertices[v][0], m.vertices[v][1], m.vertices[v][2])))
-             .first;
-    return it->second;
-  };
-  for(const auto& f : VMO::internal::boundary_faces(tets))
-    if(sm.add_face(vertex(f[0]), vertex(f[1]), vertex(f[2])) == vmo_tools::Surface::null_face())
-      throw std::runtime_error("the boundary of the Mesh_3 mesh is not a manifold surface");
-  return sm;
-}
-
-void orient_positively(Medit_mesh& m)
-{
-  using P = vmo_tools::Kernel::Point_3;
-  for(auto& c : m.tetrahedra)
-  {
-    P p[4];
-    for(int k = 0; k < 4; ++k) p[k] = P(m.vertices[c[k]][0], m.vertices[c[k]][1], m.vertices[c[k]][2]);
-    if(CGAL::orientation(p[0], p[1], p[2], p[3]) == CGAL::NEGATIVE) std::swap(c[2], c[3]);
-  }
-}
-
 // A TetGen mesh with about `target` tetrahedra (the count grows like size^-3).
 Medit_mesh make_case(const std::string& model, double target, const std::string& data)
 {
@@ -119,12 +84,12 @@ Medit_mesh make_case(const std::string& model, double target, const std::string&
   for(int step = 0; step < 6; ++step)
   {
     if(model == "cube") m = vmo_tools::tetgen_mesh(unit_cube(), size, /*keep_surface=*/false);
-    else m = vmo_tools::tetgen_mesh(boundary_surface(vmo_tools::raw_mesh_3(surface, size)), size);
+    else m = vmo_tools::tetgen_mesh(vmo_tools::boundary_surface(vmo_tools::raw_mesh_3(surface, size)), size);
     const double count = double(m.tetrahedra.size());
     if(std::abs(count - target) < 0.08 * target) break;
     size *= std::cbrt(count / target);
   }
-  orient_positively(m);
+  vmo_tools::orient_positively(m);
   return m;
 }
 

@@ -8,3 +8,4 @@ ctest --output-on-failure -j 2
 # A short smoke run of the benchmark (the real runs are outside CI).
 ./benchmark/benchmark_tetrahedral --smoke
 ./benchmark/benchmark_table1 --smoke
+./benchmark/benchmark_surface --smoke

@@ -7,6 +7,10 @@ add_executable(test_mesh_3 test_mesh_3.cpp)
 target_link_libraries(test_mesh_3 PRIVATE vmo_tools)
 add_test(NAME mesh_3 COMMAND test_mesh_3 ${VMO_DATA_DIR}/meshes/hand.off)
 
+add_executable(test_surface test_surface.cpp)
+target_link_libraries(test_surface PRIVATE VariationalMeshOptimization)
+add_test(NAME surface COMMAND test_surface ${VMO_DATA_DIR})
+
 if(TARGET vmo)
   add_test(NAME command_line COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:vmo>
                                      ${CMAKE_CURRENT_BINARY_DIR}/cli_work ${VMO_DATA_DIR})

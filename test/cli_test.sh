@@ -213,5 +213,106 @@ PY
   expect_fail "missing surface" 1 "none.off: cannot read a surface mesh" "$vmo" mesh none.off -o o.mesh
 fi
 
+# ---- triangle surfaces
+python3 - <<'PY'
+import random
+random.seed(3)
+n = 8
+pts = []
+for j in range(n + 1):
+    for i in range(n + 1):
+        dx = 0 if i in (0, n) else random.uniform(-0.35, 0.35)
+        dy = 0 if j in (0, n) else random.uniform(-0.35, 0.35)
+        pts.append(((i + dx) / n, (j + dy) / n, 0.0))
+tris = []
+for j in range(n):
+    for i in range(n):
+        a = j * (n + 1) + i; b = a + 1; c = a + n + 1; d = c + 1
+        tris += [(a, b, d), (a, d, c)]
+with open("grid.off", "w") as f:
+    f.write("OFF\n%d %d 0\n" % (len(pts), len(tris)))
+    for p in pts: f.write("%.17g %.17g %.17g\n" % p)
+    for t in tris: f.write("3 %d %d %d\n" % t)
+with open("grid.mesh", "w") as f:
+    f.write("MeshVersionFormatted 2\nDimension 3\nVertices\n%d\n" % len(pts))
+    for p in pts: f.write("%.17g %.17g %.17g 0\n" % p)
+    f.write("Triangles\n%d\n" % len(tris))
+    for k, t in enumerate(tris): f.write("%d %d %d %d\n" % (t[0] + 1, t[1] + 1, t[2] + 1, 1 if k < len(tris) // 2 else 2))
+    f.write("End\n")
+with open("quad.off", "w") as f:
+    f.write("OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n")
+with open("fin.off", "w") as f: # three triangles on one edge
+    f.write("OFF\n5 3 0\n0 0 0\n1 0 0\n0 1 0\n0 -1 0\n0 0 1\n3 0 1 2\n3 1 0 3\n3 0 1 4\n")
+PY
+cp grid.off grid.orig
+if "$vmo" optimize grid.off -o grid-opt.off --report grid.json > out.txt 2> err.txt; then ok; else bad "optimize grid.off: $(cat err.txt)"; fi
+cmp -s grid.off grid.orig && ok || bad "the surface input was modified"
+python3 - <<'PY' && ok || bad "grid.off: vertices, faces or border not kept"
+import json
+def read(path):
+    w = open(path).read().split()
+    assert w[0] == "OFF"
+    nv, nf = int(w[1]), int(w[2])
+    v = [tuple(float(x) for x in w[4 + 3 * i: 7 + 3 * i]) for i in range(nv)]
+    f = []; k = 4 + 3 * nv
+    for _ in range(nf):
+        c = int(w[k]); f.append(tuple(int(x) for x in w[k + 1: k + 1 + c])); k += 1 + c
+    return v, f
+a, fa = read("grid.orig"); b, fb = read("grid-opt.off")
+assert fa == fb and len(a) == len(b)
+n = 8
+for j in range(n + 1):
+    for i in range(n + 1):
+        p, q = a[j * (n + 1) + i], b[j * (n + 1) + i]
+        assert abs(q[2]) < 1e-12
+        if i in (0, n): assert abs(p[0] - q[0]) < 1e-12
+        if j in (0, n): assert abs(p[1] - q[1]) < 1e-12
+r = json.load(open("grid.json"))
+assert r["element"] == "triangle" and r["flipped_triangles"] == 0
+assert r["after"]["min_angle"] > r["before"]["min_angle"] + 5, (r["before"]["min_angle"], r["after"]["min_angle"])
+assert r["vertices"]["fixed"] == 4
+PY
+if "$vmo" optimize grid.off -o grid-opt.obj > /dev/null 2> err.txt && "$vmo" quality grid-opt.obj > q.txt 2>> err.txt &&
+   grep -q "min angle" q.txt; then ok; else bad "OFF -> OBJ, quality of OBJ: $(cat err.txt)"; fi
+if "$vmo" optimize grid.off -o grid-opt.ply > /dev/null 2> err.txt && "$vmo" quality grid-opt.ply --json | grep -q '"triangles": 128'; then ok; else bad "OFF -> PLY: $(cat err.txt)"; fi
+if "$vmo" optimize grid.mesh -o grid-opt.mesh --fixed-boundary > /dev/null 2> err.txt; then ok; else bad "MEDIT surface: $(cat err.txt)"; fi
+python3 - <<'PY' && ok || bad "MEDIT surface: references or border not kept"
+def read(path):
+    t = [w for l in open(path) for w in l.split('#')[0].split()]
+    iv = t.index("Vertices"); n = int(t[iv + 1])
+    v = [tuple(float(x) for x in t[iv + 2 + 4 * i: iv + 5 + 4 * i]) for i in range(n)]
+    it = t.index("Triangles"); m = int(t[it + 1])
+    tri = [tuple(t[it + 2 + 4 * i: it + 6 + 4 * i]) for i in range(m)]
+    return v, tri
+a, ta = read("grid.mesh"); b, tb = read("grid-opt.mesh")
+assert ta == tb
+n = 8
+moved = False
+for j in range(n + 1):
+    for i in range(n + 1):
+        p, q = a[j * (n + 1) + i], b[j * (n + 1) + i]
+        if i in (0, n) or j in (0, n): assert p == q
+        else: moved = moved or p != q
+assert moved
+PY
+expect_fail "quad face" 1 "quad.off: face 0 has 4 vertices" "$vmo" optimize quad.off -o o.off
+expect_fail "non-manifold surface" 1 "is shared by 3 triangles" "$vmo" optimize fin.off -o o.off
+printf 'OFF\n3 1 0\n0 0 0\n1 0\n' > cut.off
+expect_fail "truncated OFF" 1 "cut.off: cannot read it as off" "$vmo" optimize cut.off -o o.off
+expect_fail "missing OFF" 1 "none.off: cannot open" "$vmo" optimize none.off -o o.off
+expect_fail "surface output overwrites input" 2 "would overwrite the input" "$vmo" optimize grid.off -o grid.off
+[ -e o.off ] && bad "a failed surface run left o.off" || ok
+if [ -n "$data" ] && [ -f "$data/meshes/fandisk.off" ]; then
+  if "$vmo" optimize "$data/meshes/fandisk.off" -o fandisk-opt.off --report fandisk-surface.json > /dev/null 2> err.txt; then ok; else bad "fandisk.off: $(cat err.txt)"; fi
+  python3 - <<'PY' && ok || bad "fandisk.off: surface result"
+import json
+r = json.load(open("fandisk-surface.json"))
+assert r["flipped_triangles"] == 0 and r["after"]["degenerate"] == 0
+assert r["after"]["min_angle"] > r["before"]["min_angle"]
+assert r["max_distance_to_input_relative"] <= 1e-9
+assert r["vertices"]["curve"] > 100, r["vertices"]
+PY
+fi
+
 echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -4,6 +4,7 @@
 // predicate, fixed vertices, guard, thread independence, parameters).
 #include <CGAL/Variational_mesh_optimization/optimize_tetrahedral_mesh.h>
 #include <CGAL/Variational_mesh_optimization/tetrahedral_mesh_quality.h>
+#include <CGAL/Variational_mesh_optimization/optimize_triangle_mesh.h>
 
 #include "test_support.h"
 
@@ -13,6 +14,8 @@
 
 #include <algorithm>
 #include <functional>
+#include <map>
+#include <string>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -20,6 +23,7 @@
 namespace VMO = CGAL::Variational_mesh_optimization;
 using VMO::internal::Sym3;
 using VMO::internal::Tetrahedron_element;
+using VMO::internal::Triangle_element;
 using VMO::internal::Vec3;
 using namespace VMO::internal; // Vec3 arithmetic
 
@@ -225,6 +229,198 @@ static void test_max_step()
   CHECK_MSG(violations == 0, "%d steps lose too much volume", violations);
   CHECK_MSG(not_tight == 0, "%d step bounds are not tight", not_tight);
   CHECK(limited > 100); // the sample exercises the bound
+}
+
+// A random triangle with a reference normal close to its own (within 60
+// degrees), from well shaped to needle-like.
+static void random_triangle(Vec3* x)
+{
+  for(;;)
+  {
+    for(int k = 0; k < 3; ++k) x[k] = Vec3{uniform(-1, 1), uniform(-1, 1), uniform(-1, 1)};
+    const Vec3 c = Triangle_element::area_vector(x);
+    const double A = std::sqrt(squared_length(c));
+    if(A < 1e-3) continue;
+    Vec3 n = (1.0 / A) * c + Vec3{uniform(-0.4, 0.4), uniform(-0.4, 0.4), uniform(-0.4, 0.4)};
+    n = (1.0 / std::sqrt(squared_length(n))) * n;
+    if(dot(n, c) < 0.5 * A) continue;
+    x[3] = n;
+    return;
+  }
+}
+
+// Triangles: the gradient against central differences of the energy in 3D;
+// the tangential Hessian against differences of the gradient for motions in
+// the triangle's plane, and, with the documented n n^T terms added back, the
+// exact Hessian in 3D; the same for the powered energy the kernel minimizes.
+static void test_triangle_derivatives_against_finite_differences()
+{
+  double worst_gradient = 0, worst_plane = 0, worst_exact = 0, worst_powered = 0;
+  for(int trial = 0; trial < 3000; ++trial)
+  {
+    Vec3 x[4];
+    random_triangle(x);
+    const double mu = trial % 4 == 0 ? 1.0 : trial % 4 == 1 ? 0.5 : uniform(0, 1);
+    const double A = Triangle_element::size(x);
+    const double a = A * uniform(0.3, 3.0);
+    const double p = trial % 3 == 0 ? 1.0 : trial % 3 == 1 ? 2.0 : 3.5;
+    const int k = trial % 3;
+    const double h = 1e-5 * std::sqrt(A);
+    auto energy = [&](const Vec3* y) { return Triangle_element::energy(y, mu, a); };
+    auto powered = [&](const Vec3* y) { return Triangle_element::powered_energy(y, mu, a, p, Triangle_element::shape_scale(y)); };
+    auto gradient = [&](const Vec3* y, bool is_powered, Vec3& g, Sym3& H) {
+      g = Vec3{0, 0, 0};
+      H = Sym3{0, 0, 0, 0, 0, 0};
+      if(is_powered) Triangle_element::add_powered_vertex_derivatives(y, k, mu, a, p, Triangle_element::shape_scale(y), g, H);
+      else Triangle_element::add_vertex_derivatives(y, k, mu, a, g, H);
+    };
+    for(int is_powered = 0; is_powered < 2; ++is_powered)
+    {
+      Vec3 g;
+      Sym3 H;
+      gradient(x, is_powered, g, H);
+      Vec3 fd_g;
+      double fd_h[3][3];
+      for(int c = 0; c < 3; ++c)
+      {
+        Vec3 xp[4] = {x[0], x[1], x[2], x[3]}, xm[4] = {x[0], x[1], x[2], x[3]};
+        xp[k][c] += h;
+        xm[k][c] -= h;
+        fd_g[c] = is_powered ? (powered(xp) - powered(xm)) / (2 * h) : (energy(xp) - energy(xm)) / (2 * h);
+        Vec3 gp, gm;
+        Sym3 dummy;
+        gradient(xp, is_powered, gp, dummy);
+        gradient(xm, is_powered, gm, dummy);
+        for(int r = 0; r < 3; ++r) fd_h[r][c] = (gp[r] - gm[r]) / (2 * h);
+      }
+      const double gerr = std::sqrt(squared_length(fd_g - g)) / (std::sqrt(squared_length(g)) + 1e-8);
+      worst_gradient = (std::max)(worst_gradient, gerr);
+      // In the plane: u^T H v against u^T (FD Hessian) v for a basis u, v of the plane.
+      const Vec3 c = Triangle_element::area_vector(x);
+      const Vec3 n = (1.0 / std::sqrt(squared_length(c))) * c;
+      Vec3 t1 = x[1] - x[0];
+      t1 = (1.0 / std::sqrt(squared_length(t1))) * t1;
+      const Vec3 t2 = cross(n, t1);
+      const Vec3 basis[2] = {t1, t2};
+      const double full[3][3] = {{H[0], H[3], H[4]}, {H[3], H[1], H[5]}, {H[4], H[5], H[2]}};
+      auto form = [&](const double m[3][3], const Vec3& u, const Vec3& v) {
+        double s = 0;
+        for(int r = 0; r < 3; ++r)
+          for(int q = 0; q < 3; ++q) s += u[r] * m[r][q] * v[q];
+        return s;
+      };
+      double err = 0, norm = 0;
+      for(const Vec3& u : basis)
+        for(const Vec3& v : basis)
+        {
+          const double e = form(full, u, v) - form(fd_h, u, v);
+          err += e * e;
+          norm += form(full, u, v) * form(full, u, v);
+        }
+      const double plane_err = std::sqrt(err / norm);
+      if(is_powered) worst_powered = (std::max)(worst_powered, (std::max)(gerr, plane_err));
+      else
+      {
+        worst_plane = (std::max)(worst_plane, plane_err);
+        // The exact Hessian: add the dropped terms along n n^T.
+        const Vec3 l_k = x[(k + 2) % 3] - x[(k + 1) % 3];
+        const double S = Triangle_element::sum_of_squared_edges(x), An = std::sqrt(squared_length(c));
+        const double dropped = mu * (-(S / An) * squared_length(l_k) / (An * An)) +
+                               (1 - mu) * (1.0 / a - a / (An * An)) * squared_length(l_k) / An;
+        double exact[3][3], e2 = 0, n2 = 0;
+        for(int r = 0; r < 3; ++r)
+          for(int q = 0; q < 3; ++q)
+          {
+            exact[r][q] = full[r][q] + dropped * n[r] * n[q];
+            e2 += (exact[r][q] - fd_h[r][q]) * (exact[r][q] - fd_h[r][q]);
+            n2 += exact[r][q] * exact[r][q];
+          }
+        worst_exact = (std::max)(worst_exact, std::sqrt(e2 / n2));
+      }
+    }
+  }
+  CHECK_MSG(worst_gradient < 1e-5, "triangle: worst relative gradient error %.3g", worst_gradient);
+  CHECK_MSG(worst_plane < 1e-5, "triangle: worst relative in-plane Hessian error %.3g", worst_plane);
+  CHECK_MSG(worst_exact < 1e-5, "triangle: worst relative exact Hessian error %.3g", worst_exact);
+  CHECK_MSG(worst_powered < 1e-5, "triangle: worst relative powered derivative error %.3g", worst_powered);
+}
+
+// The equilateral triangle: energies 2 sqrt(3) and 2, a critical point of
+// the angle energy; the tangential Hessian is positive definite in the plane.
+static void test_triangle_energy_basics()
+{
+  Vec3 x[4] = {Vec3{0, 0, 0}, Vec3{1, 0, 0}, Vec3{0.5, std::sqrt(3.0) / 2, 0}, Vec3{0, 0, 1}};
+  CHECK(std::abs(Triangle_element::energy(x, 1.0, 1.0) - 2 * std::sqrt(3.0)) < 1e-12);
+  CHECK(std::abs(Triangle_element::energy(x, 0.0, Triangle_element::size(x)) - 2.0) < 1e-12);
+  CHECK(std::abs(Triangle_element::size(x) - Triangle_element::measure_of_regular(1.0)) < 1e-12);
+  double worst_gradient = 0;
+  for(int k = 0; k < 3; ++k)
+  {
+    Vec3 g{0, 0, 0};
+    Sym3 H{};
+    Triangle_element::add_vertex_derivatives(x, k, 1.0, 1.0, g, H);
+    worst_gradient = (std::max)(worst_gradient, std::sqrt(squared_length(g)));
+  }
+  CHECK(worst_gradient < 1e-12);
+  // Flipped against the reference: invalid, infinite energy.
+  Vec3 flipped[4] = {x[0], x[2], x[1], x[3]};
+  CHECK(Triangle_element::signed_measure(flipped) < 0);
+  CHECK(!Triangle_element::is_positive_exact(flipped));
+  CHECK(std::isinf(Triangle_element::energy(flipped, 1.0, 1.0)));
+  int not_pd = 0;
+  for(int trial = 0; trial < 20000; ++trial)
+  {
+    Vec3 y[4];
+    random_triangle(y);
+    const double mu = uniform(0, 1), A = Triangle_element::size(y);
+    const Vec3 c = Triangle_element::area_vector(y), n = (1.0 / A) * c;
+    Vec3 t1 = y[1] - y[0];
+    t1 = (1.0 / std::sqrt(squared_length(t1))) * t1;
+    const Vec3 t2 = cross(n, t1);
+    for(int k = 0; k < 3; ++k)
+    {
+      Vec3 g{0, 0, 0};
+      Sym3 H{};
+      Triangle_element::add_vertex_derivatives(y, k, mu, A * uniform(0.3, 3.0), g, H);
+      const double h11 = dot(t1, multiply(H, t1)), h12 = dot(t1, multiply(H, t2)), h22 = dot(t2, multiply(H, t2));
+      if(!(h11 > 0 && h11 * h22 - h12 * h12 > 0)) ++not_pd;
+    }
+  }
+  CHECK_MSG(not_pd == 0, "%d tangential triangle Hessians not positive definite in the plane", not_pd);
+}
+
+// max_step for triangles: the signed area along the reference stays above
+// keep times its start all along the step, and the bound is tight.
+static void test_triangle_max_step()
+{
+  int violations = 0, not_tight = 0, limited = 0;
+  const double keep = 0.1;
+  for(int trial = 0; trial < 5000; ++trial)
+  {
+    Vec3 x[4], d[4];
+    random_triangle(x);
+    const double amplitude = uniform(0.01, 2.0);
+    for(int k = 0; k < 3; ++k) d[k] = Vec3{uniform(-amplitude, amplitude), uniform(-amplitude, amplitude), uniform(-amplitude, amplitude)};
+    d[3] = Vec3{0, 0, 0};
+    const double A0 = Triangle_element::signed_measure(x);
+    const double t = Triangle_element::max_step(x, d, keep);
+    for(int i = 1; i <= 100; ++i)
+    {
+      const double s = t * i / 100.0;
+      Vec3 y[4] = {x[0] + s * d[0], x[1] + s * d[1], x[2] + s * d[2], x[3]};
+      if(!(Triangle_element::signed_measure(y) > keep * A0 * (1 - 1e-9))) { ++violations; break; }
+    }
+    if(t < 1)
+    {
+      ++limited;
+      const double s = (std::min)(1.0, t * 1.001 + 1e-9);
+      Vec3 y[4] = {x[0] + s * d[0], x[1] + s * d[1], x[2] + s * d[2], x[3]};
+      if(Triangle_element::signed_measure(y) > keep * A0 * 1.001) ++not_tight;
+    }
+  }
+  CHECK_MSG(violations == 0, "%d triangle steps lose too much area", violations);
+  CHECK_MSG(not_tight == 0, "%d triangle step bounds are not tight", not_tight);
+  CHECK(limited > 100);
 }
 
 static void test_positive_cbrt()
@@ -648,6 +844,202 @@ static void test_threads_do_not_change_the_result()
 #endif
 }
 
+// Triangle surfaces held as arrays.
+struct Surface
+{
+  std::vector<std::array<double, 3>> points;
+  std::vector<std::array<int, 3>> triangles;
+};
+
+static Vec3 as_vec(const std::array<double, 3>& p) { return Vec3{p[0], p[1], p[2]}; }
+
+// An icosphere (icosahedron subdivided `levels` times, on the unit sphere)
+// with each vertex pushed tangentially by up to `jitter` edge lengths.
+static Surface jittered_sphere(int levels, double jitter)
+{
+  const double t = (1 + std::sqrt(5.0)) / 2;
+  Surface s;
+  s.points = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
+              {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+  s.triangles = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
+                 {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
+  auto normalize = [](std::array<double, 3>& p) {
+    const double l = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    for(double& c : p) c /= l;
+  };
+  for(auto& p : s.points) normalize(p);
+  for(int level = 0; level < levels; ++level)
+  {
+    std::map<std::pair<int, int>, int> middle;
+    auto mid = [&](int a, int b) {
+      const auto key = std::make_pair((std::min)(a, b), (std::max)(a, b));
+      auto it = middle.find(key);
+      if(it != middle.end()) return it->second;
+      std::array<double, 3> p;
+      for(int c = 0; c < 3; ++c) p[c] = 0.5 * (s.points[a][c] + s.points[b][c]);
+      normalize(p);
+      s.points.push_back(p);
+      return middle[key] = int(s.points.size() - 1);
+    };
+    std::vector<std::array<int, 3>> finer;
+    for(const auto& f : s.triangles)
+    {
+      const int a = mid(f[0], f[1]), b = mid(f[1], f[2]), c = mid(f[2], f[0]);
+      finer.push_back({f[0], a, c});
+      finer.push_back({f[1], b, a});
+      finer.push_back({f[2], c, b});
+      finer.push_back({a, b, c});
+    }
+    s.triangles = finer;
+  }
+  const double edge = 1.1 / std::pow(2.0, levels);
+  for(auto& p : s.points)
+  {
+    for(double& c : p) c += jitter * edge * uniform(-1, 1);
+    normalize(p);
+  }
+  return s;
+}
+
+static void surface_angles(const Surface& s, double& min_angle, double& max_angle)
+{
+  min_angle = 180;
+  max_angle = 0;
+  for(const auto& f : s.triangles)
+  {
+    const Vec3 x[4] = {as_vec(s.points[f[0]]), as_vec(s.points[f[1]]), as_vec(s.points[f[2]]), Vec3{0, 0, 0}};
+    double c_min, c_max;
+    Triangle_element::angle_cosine_extremes(x, c_min, c_max);
+    min_angle = (std::min)(min_angle, std::acos(c_min) * 180 / 3.14159265358979323846);
+    max_angle = (std::max)(max_angle, std::acos(c_max) * 180 / 3.14159265358979323846);
+  }
+}
+
+// Triangles whose normal flipped against the start, or became flat, by
+// CGAL's exact predicate (orientation against the start's normal).
+static int count_flipped(const Surface& start, const Surface& end)
+{
+  int flipped = 0;
+  for(const auto& f : start.triangles)
+  {
+    Vec3 a[4] = {as_vec(start.points[f[0]]), as_vec(start.points[f[1]]), as_vec(start.points[f[2]]), Vec3{0, 0, 0}};
+    const Vec3 c = Triangle_element::area_vector(a);
+    Vec3 b[4] = {as_vec(end.points[f[0]]), as_vec(end.points[f[1]]), as_vec(end.points[f[2]]),
+                 (1.0 / std::sqrt(squared_length(c))) * c};
+    if(!Triangle_element::is_positive_exact(b)) ++flipped;
+  }
+  return flipped;
+}
+
+// On a jittered icosphere: no flip, vertices stay on the input triangles,
+// the worst angles improve, the energy decreases, for both energies.
+static void test_surface_sphere()
+{
+  const Surface start = jittered_sphere(3, 0.35);
+  double min0, max0;
+  surface_angles(start, min0, max0);
+  CGAL::Exact_predicates_inexact_constructions_kernel::Point_3 origin(0, 0, 0);
+  for(double mu : {1.0, 0.5})
+  {
+    Surface s = start;
+    const VMO::Optimization_result r = VMO::optimize_triangle_mesh(s.points, s.triangles,
+                                                                   VMO::parameters::mu(mu).number_of_iterations(15));
+    double min1, max1;
+    surface_angles(s, min1, max1);
+    CHECK_MSG(count_flipped(start, s) == 0, "mu %.1f: %d triangles flipped", mu, count_flipped(start, s));
+    CHECK_MSG(min1 > min0 + 10 && max1 < max0 - 10, "mu %.1f: angles %.2f/%.2f -> %.2f/%.2f", mu, min0, max0, min1, max1);
+    CHECK(r.history.back().energy < r.history.front().energy);
+    CHECK_MSG(r.max_distance_to_input_boundary < 1e-9, "mu %.1f: distance to the input %.3g", mu,
+              r.max_distance_to_input_boundary);
+    CHECK(r.surface_vertices == s.points.size() && r.fixed_vertices == 0);
+    // The input's vertices are on the unit sphere; the output's within the chord error.
+    double worst = 0;
+    for(const auto& p : s.points) worst = (std::max)(worst, std::abs(std::sqrt(squared_length(as_vec(p))) - 1));
+    CHECK_MSG(worst < 0.02, "mu %.1f: off the sphere by %.3g", mu, worst);
+  }
+}
+
+// An open square grid jittered in its plane: border edges are features,
+// border vertices slide along the sides, the four corners stay, every
+// vertex stays in the plane; with fixed_boundary(true) the border stays.
+static void test_surface_open_square()
+{
+  const int n = 12;
+  Surface start;
+  for(int j = 0; j <= n; ++j)
+    for(int i = 0; i <= n; ++i)
+    {
+      const bool border_x = i == 0 || i == n, border_y = j == 0 || j == n;
+      const double dx = border_x ? 0 : 0.35 * uniform(-1, 1), dy = border_y ? 0 : 0.35 * uniform(-1, 1);
+      start.points.push_back({(i + dx) / n, (j + dy) / n, 0});
+    }
+  for(int j = 0; j < n; ++j)
+    for(int i = 0; i < n; ++i)
+    {
+      const int a = j * (n + 1) + i, b = a + 1, c = a + n + 1, d = c + 1;
+      start.triangles.push_back({a, b, d});
+      start.triangles.push_back({a, d, c});
+    }
+  // Push border vertices along their side.
+  for(int k = 1; k < n; ++k)
+  {
+    start.points[k][0] += 0.3 / n * uniform(-1, 1);
+    start.points[n * (n + 1) + k][0] += 0.3 / n * uniform(-1, 1);
+  }
+  double min0, max0;
+  surface_angles(start, min0, max0);
+  Surface s = start;
+  const VMO::Optimization_result r = VMO::optimize_triangle_mesh(s.points, s.triangles, CGAL::parameters::number_of_iterations(20));
+  double min1, max1;
+  surface_angles(s, min1, max1);
+  CHECK(count_flipped(start, s) == 0);
+  CHECK_MSG(min1 > min0 + 5, "open square: min angle %.2f -> %.2f", min0, min1);
+  CHECK(r.fixed_vertices == 4 && r.curve_vertices == std::size_t(4 * (n - 1)));
+  bool in_plane = true, on_sides = true, corners = true, border_moved = false;
+  for(int j = 0; j <= n; ++j)
+    for(int i = 0; i <= n; ++i)
+    {
+      const auto& p = s.points[j * (n + 1) + i];
+      const auto& q = start.points[j * (n + 1) + i];
+      in_plane = in_plane && std::abs(p[2]) < 1e-12;
+      if(i == 0 || i == n) on_sides = on_sides && std::abs(p[0] - q[0]) < 1e-12;
+      if(j == 0 || j == n) on_sides = on_sides && std::abs(p[1] - q[1]) < 1e-12;
+      if((i == 0 || i == n) && (j == 0 || j == n)) corners = corners && p == q;
+      else if(j == 0 || j == n) border_moved = border_moved || std::abs(p[0] - q[0]) > 1e-4;
+    }
+  CHECK(in_plane);
+  CHECK(on_sides);
+  CHECK(corners);
+  CHECK(border_moved);
+  Surface fixed = start;
+  VMO::optimize_triangle_mesh(fixed.points, fixed.triangles, VMO::parameters::fixed_boundary(true));
+  bool border_kept = true;
+  for(int j = 0; j <= n; ++j)
+    for(int i = 0; i <= n; ++i)
+      if(i == 0 || i == n || j == 0 || j == n)
+        border_kept = border_kept && fixed.points[j * (n + 1) + i] == start.points[j * (n + 1) + i];
+  CHECK(border_kept);
+}
+
+static void test_surface_bad_input_is_rejected()
+{
+  auto message = [](std::vector<std::array<double, 3>> points, std::vector<std::array<int, 3>> triangles) {
+    try { VMO::optimize_triangle_mesh(points, triangles); }
+    catch(const std::invalid_argument& e) { return std::string(e.what()); }
+    return std::string();
+  };
+  const std::vector<std::array<double, 3>> p = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 1, 1}, {-1, -1, 0}, {-1, 0, 0}};
+  CHECK(message(p, {{0, 1, 2}, {0, 1, 3}, {1, 0, 4}}).find("shared by 3 triangles") != std::string::npos);
+  CHECK(message(p, {{0, 1, 2}, {0, 1, 3}}).find("not consistently oriented") != std::string::npos);
+  CHECK(message(p, {{0, 1, 2}, {0, 5, 6}}).find("several fans") != std::string::npos);
+  CHECK(message(p, {{0, 1, 9}}).find("refers to vertex 9") != std::string::npos);
+  CHECK(message(p, {{0, 1, 1}}).find("repeats a vertex") != std::string::npos);
+  std::vector<std::array<double, 3>> nan_points = p;
+  nan_points[2][1] = std::nan("");
+  CHECK(message(nan_points, {{0, 1, 2}}).find("not finite") != std::string::npos);
+}
+
 int main()
 {
   test_regular_tetrahedron();
@@ -667,5 +1059,11 @@ int main()
   test_parameter_orders();
   test_bad_input_is_rejected();
   test_threads_do_not_change_the_result();
+  test_triangle_energy_basics();
+  test_triangle_derivatives_against_finite_differences();
+  test_triangle_max_step();
+  test_surface_sphere();
+  test_surface_open_square();
+  test_surface_bad_input_is_rejected();
   return vmo_test::finish();
 }

@@ -6,6 +6,7 @@
 
 #include <CGAL/Variational_mesh_optimization/IO/c3t3_to_medit.h>
 #include <CGAL/Variational_mesh_optimization/IO/medit.h>
+#include <CGAL/Variational_mesh_optimization/internal/tetrahedral_boundary.h>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/version.h>
@@ -33,8 +34,12 @@
 #endif
 
 #include <cmath>
+#include <array>
+#include <cstdint>
 #include <cstdio>
+#include <map>
 #include <string>
+#include <vector>
 
 namespace vmo_tools {
 
@@ -220,6 +225,39 @@ inline Medit_mesh tetgen_mesh(const Surface& sm, double size, bool keep_surface 
   return m;
 }
 #endif
+
+/// Makes the tetrahedra of a generated mesh positively oriented.
+inline void orient_positively(Medit_mesh& m)
+{
+  using P = Kernel::Point_3;
+  for(auto& c : m.tetrahedra)
+  {
+    P p[4];
+    for(int k = 0; k < 4; ++k) p[k] = P(m.vertices[c[k]][0], m.vertices[c[k]][1], m.vertices[c[k]][2]);
+    if(CGAL::orientation(p[0], p[1], p[2], p[3]) == CGAL::NEGATIVE) std::swap(c[2], c[3]);
+  }
+}
+
+/// The boundary of a MEDIT tetrahedral mesh as a surface, oriented outwards.
+inline Surface boundary_surface(Medit_mesh m)
+{
+  orient_positively(m);
+  std::vector<std::array<std::uint32_t, 4>> tets(m.tetrahedra.size());
+  for(std::size_t t = 0; t < tets.size(); ++t)
+    for(int k = 0; k < 4; ++k) tets[t][k] = std::uint32_t(m.tetrahedra[t][k]);
+  Surface sm;
+  std::map<std::uint32_t, Surface::Vertex_index> id;
+  auto vertex = [&](std::uint32_t v) {
+    auto it = id.find(v);
+    if(it == id.end())
+      it = id.emplace(v, sm.add_vertex(Kernel::Point_3(m.vertices[v][0], m.vertices[v][1], m.vertices[v][2]))).first;
+    return it->second;
+  };
+  for(const auto& f : CGAL::Variational_mesh_optimization::internal::boundary_faces(tets))
+    if(sm.add_face(vertex(f[0]), vertex(f[1]), vertex(f[2])) == Surface::null_face())
+      throw File_error("the boundary of the tetrahedral mesh is not a manifold surface");
+  return sm;
+}
 
 } // namespace vmo_tools
 

@@ -1,9 +1,11 @@
 // vmo: the command-line front end of the variational mesh optimizer.
-//   vmo optimize IN.mesh -o OUT.mesh [options]   improve a MEDIT tetrahedral mesh
-//   vmo quality IN.mesh [--json]                  print its quality measures
+//   vmo optimize IN -o OUT [options]   improve a MEDIT tetrahedral mesh, or a
+//                                      triangle surface (OFF, OBJ, PLY, STL, MEDIT)
+//   vmo quality IN [--json]            print its quality measures
 //   vmo mesh SURFACE.off -o OUT.mesh [--size H] [--tetgen | --features]   make a raw mesh to improve
 //   vmo demo [DIR]                                the main job on CGAL's hand sample
 #include "mesh_generation.h"
+#include "surface_commands.h"
 
 #include <CGAL/Variational_mesh_optimization/IO/medit.h>
 #include <CGAL/Variational_mesh_optimization/optimize_tetrahedral_mesh.h>
@@ -42,18 +44,25 @@ struct Usage_error : std::runtime_error
 
 const char* usage_text =
   "usage:\n"
-  "  vmo optimize IN.mesh -o OUT.mesh [--conformal | --isometric | --mu M] [--iterations N]\n"
+  "  vmo optimize IN -o OUT [--conformal | --isometric | --mu M] [--iterations N]\n"
   "               [--time-limit S] [--fixed-boundary] [--feature-angle A] [--no-projection]\n"
-  "               [--surface-tolerance D] [--volume-tolerance F] [--sizing neighbours|uniform|H]\n"
-  "               [--threads T] [--report REPORT.json]\n"
-  "  vmo quality IN.mesh [--json]\n"
+  "               [--surface-tolerance D] [--volume-tolerance F] [--deviation-tolerance F]\n"
+  "               [--sizing neighbours|uniform|H] [--threads T] [--report REPORT.json]\n"
+  "  vmo quality IN [--json]\n"
   "  vmo mesh SURFACE.off -o OUT.mesh [--size H] [--tetgen | --features] [--fill-holes]\n"
   "  vmo demo [DIR]\n"
-  "Meshes are ASCII MEDIT files. By default boundary vertices slide on the input\n"
-  "boundary: patches from the references of the Triangles and edges sharper than\n"
-  "the feature angle (default 60 degrees), feature curves from patch borders and\n"
-  "the Edges section; Corners and RequiredVertices stay. --fixed-boundary keeps\n"
-  "every boundary vertex in place.\n";
+  "Tetrahedral meshes are ASCII MEDIT files. By default boundary vertices slide on\n"
+  "the input boundary: patches from the references of the Triangles and edges\n"
+  "sharper than the feature angle (default 60 degrees), feature curves from patch\n"
+  "borders and the Edges section; Corners and RequiredVertices stay.\n"
+  "--fixed-boundary keeps every boundary vertex in place. --volume-tolerance is\n"
+  "for tetrahedral meshes only.\n"
+  "Triangle surfaces are .off, .obj, .ply, .stl files, or MEDIT files with\n"
+  "Triangles and no Tetrahedra; OUT's extension sets its format. Vertices slide on\n"
+  "the input surface, features (sharp, border and marked edges) slide along\n"
+  "themselves; --fixed-boundary keeps the border of an open surface;\n"
+  "--deviation-tolerance (default 0.05 of the mean edge length) bounds how far the\n"
+  "result may leave the input where the surface bends.\n";
 
 // ---------------------------------------------------------------- input
 
@@ -66,10 +75,10 @@ struct Tetrahedral_input
 
 // Accepts either orientation convention as long as it is consistent; a flat
 // tetrahedron, or one oriented against all the others, is an error.
-Tetrahedral_input read_tetrahedral_mesh(const std::string& file)
+Tetrahedral_input read_tetrahedral_mesh(const std::string& file, Medit_mesh mesh)
 {
   Tetrahedral_input in;
-  in.mesh = VMO::IO::read_medit(file);
+  in.mesh = std::move(mesh);
   const Medit_mesh& m = in.mesh;
   if(m.tetrahedra.empty()) throw File_error(file + ": the mesh has no tetrahedra");
   std::vector<int> sign(m.tetrahedra.size());
@@ -103,16 +112,12 @@ Tetrahedral_input read_tetrahedral_mesh(const std::string& file)
   return in;
 }
 
-// Makes the tetrahedra of a generated mesh positively oriented.
-void orient_positively(Medit_mesh& m)
+// A surface file, or a MEDIT file with triangles and no tetrahedra.
+bool holds_surface(const std::string& file, Medit_mesh& medit)
 {
-  using P = vmo_tools::Kernel::Point_3;
-  for(auto& c : m.tetrahedra)
-  {
-    P p[4];
-    for(int k = 0; k < 4; ++k) p[k] = P(m.vertices[c[k]][0], m.vertices[c[k]][1], m.vertices[c[k]][2]);
-    if(CGAL::orientation(p[0], p[1], p[2], p[3]) == CGAL::NEGATIVE) std::swap(c[2], c[3]);
-  }
+  if(vmo_tools::is_polygon_file(file)) return true;
+  medit = VMO::IO::read_medit(file);
+  return medit.tetrahedra.empty() && !medit.triangles.empty();
 }
 
 // ---------------------------------------------------------------- output
@@ -189,6 +194,20 @@ const char* code_name(CGAL::Mesh_optimization_return_code c)
 
 // ---------------------------------------------------------------- optimize
 
+// One line of progress per iteration on stderr, rewritten in place.
+std::function<bool(const VMO::Iteration_report&)> progress_callback(int iterations, bool progress)
+{
+  return [iterations, progress](const VMO::Iteration_report& it) {
+    if(progress)
+    {
+      std::fprintf(stderr, "\riteration %d/%d  min %.2f  max %.2f  moved %zu  %.1fs   ", it.iteration, iterations,
+                   it.min_angle, it.max_angle, it.moved_vertices, it.seconds);
+      std::fflush(stderr);
+    }
+    return true;
+  };
+}
+
 struct Optimize_options
 {
   std::string input, output, report;
@@ -201,6 +220,7 @@ struct Optimize_options
   double feature_angle = 60;
   double surface_tolerance = 0;   // absolute distance
   double volume_tolerance = 1e-3; // relative
+  double deviation_tolerance = 0.05; // surfaces: fraction of the mean edge length
   std::string sizing = "neighbours"; // or "uniform", or an edge length
 };
 
@@ -273,15 +293,7 @@ Optimize_outcome optimize_in_place(Medit_mesh& mesh, const std::vector<std::arra
   for(int v : mesh.corners) constrained[v] = 1;
   for(int v : mesh.required_vertices) constrained[v] = 1;
 
-  auto callback = [&](const VMO::Iteration_report& it) {
-    if(progress)
-    {
-      std::fprintf(stderr, "\riteration %d/%d  min %.2f  max %.2f  moved %zu  %.1fs   ", it.iteration, o.iterations,
-                   it.min_angle, it.max_angle, it.moved_vertices, it.seconds);
-      std::fflush(stderr);
-    }
-    return true;
-  };
+  const auto callback = progress_callback(o.iterations, progress);
   auto np = VMO::parameters::mu(o.mu)
               .fixed_boundary(o.fixed_boundary)
               .feature_angle(o.feature_angle)
@@ -384,6 +396,90 @@ struct Arguments
   }
 };
 
+// vmo optimize on a triangle surface.
+int optimize_surface(const Optimize_options& o, bool progress)
+{
+  vmo_tools::Surface_input s = vmo_tools::read_surface_input(o.input);
+  const std::vector<std::array<double, 3>> start = s.points;
+  const VMO::Triangle_mesh_quality before = VMO::triangle_mesh_quality(s.points, s.triangles);
+  // A MEDIT surface's references: patches, feature edges, corners.
+  std::vector<int> patches;
+  std::vector<std::array<int, 3>> edges;
+  std::vector<char> constrained(s.points.size(), 0);
+  if(s.medit)
+  {
+    patches = s.mesh.triangle_references;
+    for(std::size_t i = 0; i < s.mesh.edges.size(); ++i)
+      edges.push_back({s.mesh.edges[i][0], s.mesh.edges[i][1], s.mesh.edge_references[i]});
+    for(int v : s.mesh.corners) constrained[v] = 1;
+    for(int v : s.mesh.required_vertices) constrained[v] = 1;
+  }
+  else patches.assign(s.triangles.size(), 0);
+  const auto callback = progress_callback(o.iterations, progress);
+  auto np = VMO::parameters::mu(o.mu)
+              .fixed_boundary(o.fixed_boundary)
+              .feature_angle(o.feature_angle)
+              .triangle_patches(std::cref(patches))
+              .feature_edges(std::cref(edges))
+              .surface_tolerance(o.surface_tolerance)
+              .deviation_tolerance(o.deviation_tolerance)
+              .iteration_callback(callback)
+              .number_of_iterations(o.iterations)
+              .maximum_running_time(o.time_limit)
+              .do_project(o.project)
+              .vertex_is_constrained_map(CGAL::make_property_map(constrained));
+  const auto t0 = std::chrono::steady_clock::now();
+  VMO::Optimization_result result;
+  if(o.sizing == "neighbours") result = VMO::optimize_triangle_mesh(s.points, s.triangles, np);
+  else if(o.sizing == "uniform")
+    result = VMO::optimize_triangle_mesh(s.points, s.triangles, VMO::parameters::sizing_field(VMO::Uniform_size(), np));
+  else
+    result = VMO::optimize_triangle_mesh(s.points, s.triangles, VMO::parameters::sizing_field(std::stod(o.sizing), np));
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if(progress) std::fprintf(stderr, "\n");
+  const VMO::Triangle_mesh_quality after = VMO::triangle_mesh_quality(s.points, s.triangles);
+  const std::size_t flipped = VMO::flipped_triangles(start, s.points, s.triangles);
+  if(s.medit) s.mesh.vertices = s.points;
+  vmo_tools::write_surface_atomically(o.output, s);
+  const double diagonal = vmo_tools::diagonal_of(start);
+  if(!o.report.empty())
+  {
+    std::ostringstream j;
+    j.precision(10);
+    j << "{\n  \"input\": \"" << o.input << "\",\n  \"output\": \"" << o.output << "\",\n  \"element\": \"triangle\""
+      << ",\n  \"mu\": " << o.mu << ",\n  \"iterations_requested\": " << o.iterations
+      << ",\n  \"fixed_boundary\": " << (o.fixed_boundary ? "true" : "false")
+      << ",\n  \"projection\": " << (o.project ? "true" : "false") << ",\n  \"feature_angle\": " << o.feature_angle
+      << ",\n  \"surface_tolerance\": " << o.surface_tolerance << ",\n  \"deviation_tolerance\": " << o.deviation_tolerance
+      << ",\n  \"sizing\": \"" << o.sizing << "\",\n  \"return_code\": \"" << code_name(result.code)
+      << "\",\n  \"seconds\": " << seconds << ",\n  \"vertices\": {\"surface\": " << result.surface_vertices
+      << ", \"curve\": " << result.curve_vertices << ", \"fixed\": " << result.fixed_vertices << "}"
+      << ",\n  \"bounding_box_diagonal\": " << diagonal
+      << ",\n  \"max_distance_to_input\": " << result.max_distance_to_input_boundary
+      << ",\n  \"max_distance_to_input_relative\": " << (diagonal > 0 ? result.max_distance_to_input_boundary / diagonal : 0.0)
+      << ",\n  \"flipped_triangles\": " << flipped << ",\n  \"before\": " << vmo_tools::json_surface_quality(before)
+      << ",\n  \"after\": " << vmo_tools::json_surface_quality(after) << ",\n  \"history\": [";
+    for(std::size_t i = 0; i < result.history.size(); ++i)
+    {
+      const auto& h = result.history[i];
+      j << (i ? ",\n    " : "\n    ") << "{\"iteration\": " << h.iteration << ", \"energy\": " << h.energy
+        << ", \"min_angle\": " << h.min_angle << ", \"max_angle\": " << h.max_angle
+        << ", \"moved_vertices\": " << h.moved_vertices << ", \"seconds\": " << h.seconds << "}";
+    }
+    j << "\n  ]\n}\n";
+    write_text_atomically(o.report, j.str());
+  }
+  std::printf("%s: %zu triangles, %d iterations (%s) in %.2f s\n", o.output.c_str(), s.triangles.size(),
+              int(result.history.size()) - 1, code_name(result.code), seconds);
+  std::printf("min angle %.2f -> %.2f, max angle %.2f -> %.2f, flipped triangles %zu\n", before.min_angle,
+              after.min_angle, before.max_angle, after.max_angle, flipped);
+  std::printf("vertices: %zu on the surface, %zu on feature curves, %zu fixed; largest distance to the input %.3g "
+              "(%.2g of the diagonal)\n",
+              result.surface_vertices, result.curve_vertices, result.fixed_vertices,
+              result.max_distance_to_input_boundary, diagonal > 0 ? result.max_distance_to_input_boundary / diagonal : 0.0);
+  return 0;
+}
+
 int run_optimize(Arguments args)
 {
   Optimize_options o;
@@ -418,6 +514,11 @@ int run_optimize(Arguments args)
       o.volume_tolerance = parse_number(s, args.value(s));
       if(o.volume_tolerance < 0) throw Usage_error("--volume-tolerance must not be negative");
     }
+    else if(s == "--deviation-tolerance")
+    {
+      o.deviation_tolerance = parse_number(s, args.value(s));
+      if(o.deviation_tolerance < 0) throw Usage_error("--deviation-tolerance must not be negative");
+    }
     else if(s == "--feature-angle")
     {
       o.feature_angle = parse_number(s, args.value(s));
@@ -445,7 +546,9 @@ int run_optimize(Arguments args)
   if(o.threads > 0)
     threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, o.threads);
 #endif
-  Tetrahedral_input in = read_tetrahedral_mesh(o.input);
+  Medit_mesh medit;
+  if(holds_surface(o.input, medit)) return optimize_surface(o, ::isatty(2));
+  Tetrahedral_input in = read_tetrahedral_mesh(o.input, std::move(medit));
   const Optimize_outcome r = optimize_in_place(in.mesh, in.tets, o, ::isatty(2));
   VMO::IO::write_medit_atomically(o.output, in.mesh);
   if(!o.report.empty()) write_text_atomically(o.report, json_report(o, r));
@@ -475,7 +578,16 @@ int run_quality(Arguments args)
     else throw Usage_error("unexpected argument '" + s + "'");
   }
   if(input.empty()) throw Usage_error("missing input mesh");
-  const Tetrahedral_input in = read_tetrahedral_mesh(input);
+  Medit_mesh medit;
+  if(holds_surface(input, medit))
+  {
+    const vmo_tools::Surface_input s = vmo_tools::read_surface_input(input);
+    const auto q = VMO::triangle_mesh_quality(s.points, s.triangles);
+    if(json) std::cout << vmo_tools::json_surface_quality(q) << "\n";
+    else vmo_tools::print_surface_quality(std::cout, q);
+    return 0;
+  }
+  const Tetrahedral_input in = read_tetrahedral_mesh(input, std::move(medit));
   const auto q = VMO::tetrahedral_mesh_quality(in.mesh.vertices, in.tets);
   const std::size_t caps = count_caps(in.tets);
   if(json)
@@ -511,7 +623,7 @@ Medit_mesh generate(const std::string& surface_file, double size, bool tetgen, b
   else
     m = vmo_tools::raw_mesh_3(sm, size);
   if(m.tetrahedra.empty()) throw File_error(surface_file + ": meshing produced no tetrahedra (is the surface closed and consistently oriented?)");
-  orient_positively(m);
+  vmo_tools::orient_positively(m);
   return m;
 }
 

@@ -216,16 +216,7 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
   Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion, fixed ? nullptr : &sliding);
   Optimization_result result = kernel.run(options);
   if(geometry) result.max_distance_to_input_boundary = geometry->max_distance_to_input(mesh.points);
-  for(std::size_t v = 0; v < n; ++v)
-  {
-    const std::uint8_t m = mesh.motion[v];
-    // With a surface tolerance, surface vertices move in 3D (motion 3).
-    const bool on_surface = geometry && geometry->vertex_class(v) == internal::Boundary_geometry::SURFACE;
-    if(m == 0) ++result.fixed_vertices;
-    else if(m == 2 || on_surface) ++result.surface_vertices;
-    else if(m == 1) ++result.curve_vertices;
-    else ++result.free_vertices;
-  }
+  internal::count_vertex_classes(mesh.motion, geometry.get(), result);
   for(std::size_t i = 0; i < n; ++i)
     for(int c = 0; c < 3; ++c) points[i][c] = mesh.points[mesh.position_of[i]][c];
   // Volumes after, in the input numbering (the compact mesh reorders tetrahedra).

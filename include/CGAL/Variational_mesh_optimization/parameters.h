@@ -41,6 +41,8 @@ enum tetrahedron_subdomains_t { tetrahedron_subdomains };
 enum sizing_field_t { sizing_field };
 enum surface_tolerance_t { surface_tolerance };
 enum volume_tolerance_t { volume_tolerance };
+enum triangle_patches_t { triangle_patches };
+enum deviation_tolerance_t { deviation_tolerance };
 } // namespace internal_np
 
 namespace parameters {
@@ -48,7 +50,8 @@ namespace parameters {
 #define CGAL_VMO_PACKAGE_PARAMETERS(X) X(mu) X(convergence_tolerance) X(worst_element_guard) \
   X(iteration_callback) X(direction_rule) X(energy_exponent) X(fixed_boundary) X(feature_angle) X(polish_worst_elements) \
   X(boundary_triangles) X(feature_edges) X(tetrahedron_subdomains) X(sizing_field) \
-  X(surface_tolerance) X(volume_tolerance)
+  X(surface_tolerance) X(volume_tolerance) X(triangle_patches) \
+  X(deviation_tolerance)
 
 /// A CGAL named-parameter pack that also chains the package's parameters.
 /// It is a `CGAL::Named_function_parameters`, so CGAL's lookup functions and
@@ -94,7 +97,7 @@ struct Package_parameters : CGAL::Named_function_parameters<T, Tag, Base>
 // fixed_boundary: keep every boundary vertex in place (default true); false lets
 //   boundary vertices away from sharp features slide on the input boundary.
 // polish_worst_elements: after each concurrent move, free vertices of the
-//   elements under 15 degrees take local steps that must raise the worst angle
+//   elements under 15 degrees (or within 3 of the worst one) take local steps that must raise the worst angle
 //   of their star (default true).
 // feature_angle: degrees; adjacent boundary faces whose normals turn by more
 //   than this meet at a feature edge (default 60, like CGAL's detect_features).
@@ -102,6 +105,8 @@ struct Package_parameters : CGAL::Named_function_parameters<T, Tag, Base>
 //   boundary or of internal surfaces with their patch label; edges between
 //   patches are features.
 // feature_edges (arrays): a range of {v0, v1, curve}: marked feature edges.
+// triangle_patches (triangle arrays): a range with one patch label per
+//   triangle; edges between patches are features.
 // tetrahedron_subdomains (arrays): a range with one label per tetrahedron;
 //   faces between different labels are interfaces that slide like the boundary,
 //   and the result reports each subdomain's volume.

@@ -115,6 +115,21 @@ struct Boundary_description
   double volume_tolerance = std::numeric_limits<double>::infinity();
   double reference_volume = 0;
   std::vector<float> budget_weight; // per vertex, scales its share (empty: 1)
+  // A surface or curve vertex may not move where its star (the faces around
+  // it) would be farther from the input near it than this fraction of the
+  // mean edge length of the input: what bounds the Hausdorff distance
+  // between the result and the input where the surface bends (infinity: no
+  // bound).
+  double deviation_tolerance = std::numeric_limits<double>::infinity();
+  // A vertex on no feature edge whose normals spread like a cone tip is a
+  // corner (true), or a surface vertex like the others (false: for use with
+  // a deviation bound, which keeps it from cutting the tip).
+  bool cone_tips_are_corners = true;
+  // Project surface vertices by a local walk from the face each was last
+  // projected onto (fast), rather than by a search of the patch's tree (the
+  // globally closest point). Both keep vertices on the input; the walk
+  // follows a vertex's own sheet of the surface.
+  bool local_projection = false;
 };
 
 class Boundary_geometry
@@ -136,6 +151,8 @@ public:
   Boundary_geometry(const std::vector<Vec3>& points, const Boundary_description& d, std::vector<std::uint8_t>& motion)
     : current_(&points), tolerance_(d.surface_tolerance), project_(d.project)
   {
+    const bool bound_volume = d.volume_tolerance < std::numeric_limits<double>::infinity();
+    const bool bound_deviation = d.deviation_tolerance < std::numeric_limits<double>::infinity();
     const std::size_t n = points.size(), nf = d.faces.size();
     class_.assign(n, INTERIOR);
     home_.assign(n, -1);
@@ -210,6 +227,7 @@ public:
                    features.end());
 
     std::vector<int> patch(nf);
+    faces_ = d.faces;
     {
       std::vector<int> number(nf, -1);
       int patches = 0;
@@ -235,6 +253,7 @@ public:
       const auto& t = d.faces[f];
       patch_triangles_[patch[f]].push_back(K::Triangle_3(P(t[0]), P(t[1]), P(t[2])));
       patch_normals_[patch[f]].push_back(unit);
+      face_normal_.push_back(unit);
       for(std::uint32_t v : t)
       {
         add_outer(tensor[v], 0.5 * len, unit);
@@ -268,7 +287,7 @@ public:
       if(!d.corner.empty() && d.corner[v]) c = CORNER;
       else if(feature_count[v] == 0)
       {
-        if(!several_patches[v] && lambda[0] > 0 && lambda[1] <= spread_bound * lambda[0])
+        if(!several_patches[v] && lambda[0] > 0 && (lambda[1] <= spread_bound * lambda[0] || !d.cone_tips_are_corners))
         {
           c = SURFACE;
           frames_[v] = axis[0];
@@ -294,12 +313,30 @@ public:
       class_[v] = c;
       if(motion[v] != 0) motion[v] = c == SURFACE ? (tolerance_ > 0 ? 3 : 2) : c == CURVE ? 1 : 0;
     }
+    // Local projection: each input face's patch, each vertex's input faces,
+    // and per surface vertex the face it was last projected onto.
+    face_patch_ = patch;
+    input_points_ = points;
+    vertex_face_offsets_.assign(n + 1, 0);
+    for(const auto& t : d.faces)
+      for(std::uint32_t v : t) ++vertex_face_offsets_[v + 1];
+    for(std::size_t v = 0; v < n; ++v) vertex_face_offsets_[v + 1] += vertex_face_offsets_[v];
+    vertex_faces_.resize(vertex_face_offsets_[n]);
+    {
+      std::vector<std::uint32_t> fill(vertex_face_offsets_.begin(), vertex_face_offsets_.end() - 1);
+      for(std::size_t f = 0; f < nf; ++f)
+        for(std::uint32_t v : d.faces[f]) vertex_faces_[fill[v]++] = std::uint32_t(f);
+    }
+    hint_.assign(n, UINT32_MAX);
+    for(std::size_t v = 0; v < n && d.local_projection; ++v)
+      if(class_[v] == SURFACE && vertex_face_offsets_[v + 1] > vertex_face_offsets_[v])
+        hint_[v] = vertex_faces_[vertex_face_offsets_[v]];
     on_geometry_.resize(n);
     for(std::size_t v = 0; v < n; ++v) on_geometry_[v] = class_[v] == SURFACE || class_[v] == CURVE;
 
-    // The volume bound: each vertex's fan of faces (the two other vertices,
-    // in the face's orientation) and its share of the budget.
-    if(d.volume_tolerance < std::numeric_limits<double>::infinity() && nf > 0)
+    // Each vertex's fan of faces (the two other vertices, in the face's
+    // orientation), for the volume and deviation bounds.
+    if((bound_volume || bound_deviation) && nf > 0)
     {
       fan_offsets_.assign(n + 1, 0);
       for(const auto& t : d.faces)
@@ -307,16 +344,23 @@ public:
       for(std::size_t v = 0; v < n; ++v) fan_offsets_[v + 1] += fan_offsets_[v];
       fan_.resize(fan_offsets_[n]);
       std::vector<std::uint32_t> fill(fan_offsets_.begin(), fan_offsets_.end() - 1);
+      for(const auto& t : d.faces)
+        for(int i = 0; i < 3; ++i) fan_[fill[t[i]]++] = {t[(i + 1) % 3], t[(i + 2) % 3]};
+    }
+    if(bound_deviation && nf > 0)
+    {
+      double sum = 0;
+      for(const auto& f : fan_) sum += std::sqrt(squared_length(points[f[0]] - points[f[1]]));
+      deviation_bound_ = fan_.empty() ? 0.0 : d.deviation_tolerance * sum / double(fan_.size());
+    }
+    // The volume bound: each vertex's share of the budget.
+    if(bound_volume && nf > 0)
+    {
       budget_.assign(n, 0.0);
       for(std::size_t f = 0; f < nf; ++f)
       {
-        const auto& t = d.faces[f];
         const double a = 0.5 * std::sqrt(squared_length(area[f]));
-        for(int i = 0; i < 3; ++i)
-        {
-          fan_[fill[t[i]]++] = {t[(i + 1) % 3], t[(i + 2) % 3]};
-          budget_[t[i]] += a / 3;
-        }
+        for(std::uint32_t v : d.faces[f]) budget_[v] += a / 3;
       }
       double total = 0;
       for(std::size_t v = 0; v < n; ++v)
@@ -389,8 +433,9 @@ public:
   Vec3 project(std::uint32_t v, const Vec3& p, Vec3& frame)
   {
     Vec3 q = place(v, p, frame);
-    if(budget_.empty()) return q;
     const Vec3& x = (*current_)[v];
+    if(deviation_bound_ < std::numeric_limits<double>::infinity() && on_geometry_[v]) q = limit_deviation(v, x, q, frame);
+    if(budget_.empty()) return q;
     double change = volume_change(v, x, q);
     const double spent = committed_[v], bound = budget_[v];
     if(std::abs(spent + change) > bound)
@@ -423,6 +468,8 @@ public:
     const K::Point_3 q(p[0], p[1], p[2]);
     if(class_[v] == SURFACE)
     {
+      Vec3 local;
+      if(local_closest_point(v, p, local, frame)) return local;
       const auto hit = patch_trees_[home_[v]]->closest_point_and_primitive(q);
       frame = patch_normals_[home_[v]][std::size_t(hit.second - patch_triangles_[home_[v]].begin())];
       return Vec3{hit.first.x(), hit.first.y(), hit.first.z()};
@@ -457,6 +504,57 @@ public:
   }
 
 private:
+  // Vertices move by small steps, so the closest input point is near the
+  // face v was last projected onto: walk from that face to the closest of
+  // the faces of its patch that share a vertex with it, until it stays (a
+  // local minimum of the distance, found in a few point-triangle tests
+  // instead of a tree search). False after four steps: use the tree.
+  bool local_closest_point(std::uint32_t v, const Vec3& p, Vec3& point, Vec3& frame) const
+  {
+    std::uint32_t f = hint_[v];
+    if(f == UINT32_MAX) return false;
+    const int home = face_patch_[f];
+    for(int walk = 0; walk < 4; ++walk)
+    {
+      std::uint32_t best_face = f;
+      bool interior = false;
+      Vec3 best = closest_on_face(f, p, &interior);
+      // Inside the face: its neighbours could only be closer across a
+      // crease, and any point of the patch keeps v on the input.
+      if(interior)
+      {
+        hint_[v] = f;
+        point = best;
+        frame = face_normal_[f];
+        return true;
+      }
+      double best_d = squared_length(p - best);
+      for(std::uint32_t w : faces_[f])
+        for(std::uint32_t i = vertex_face_offsets_[w]; i < vertex_face_offsets_[w + 1]; ++i)
+        {
+          const std::uint32_t g = vertex_faces_[i];
+          if(g == f || face_patch_[g] != home) continue;
+          const Vec3 c = closest_on_face(g, p);
+          const double dg = squared_length(p - c);
+          if(dg < best_d) { best_d = dg; best = c; best_face = g; }
+        }
+      if(best_face == f)
+      {
+        hint_[v] = f;
+        point = best;
+        frame = face_normal_[f];
+        return true;
+      }
+      f = best_face;
+    }
+    return false;
+  }
+  Vec3 closest_on_face(std::uint32_t f, const Vec3& p, bool* interior = nullptr) const
+  {
+    const auto& t = faces_[f];
+    return closest_point_on_triangle(p, input_points_[t[0]], input_points_[t[1]], input_points_[t[2]], interior);
+  }
+
   Vec3 place(std::uint32_t v, const Vec3& p, Vec3& frame) const
   {
     if(!project_) return p;
@@ -465,6 +563,99 @@ private:
     const Vec3 off = p - q;
     const double len = std::sqrt(squared_length(off));
     return len <= tolerance_ ? p : q + (tolerance_ / len) * off;
+  }
+
+  // How far v's star with v at y is from the input near v: the larger of
+  // the distance from v's input position to the star (input to result) and
+  // the distances from the star's face centroids to v's input star (result
+  // to input; the input star is part of the input surface, so this is an
+  // upper bound).
+  double deviation(std::uint32_t v, const Vec3& y) const
+  {
+    const std::vector<Vec3>& pts = *current_;
+    const std::uint32_t begin = fan_offsets_[v], end = fan_offsets_[v + 1];
+    double to_result = std::numeric_limits<double>::infinity(), to_input = 0;
+    for(std::uint32_t i = begin; i < end; ++i)
+    {
+      const Vec3& b = pts[fan_[i][0]];
+      const Vec3& c = pts[fan_[i][1]];
+      to_result = (std::min)(to_result, squared_distance_to_triangle(input_points_[v], y, b, c));
+      const Vec3 centroid = (1.0 / 3) * (y + b + c);
+      double nearest = std::numeric_limits<double>::infinity();
+      for(std::uint32_t j = begin; j < end; ++j)
+        nearest = (std::min)(nearest, squared_distance_to_triangle(centroid, input_points_[v], input_points_[fan_[j][0]], input_points_[fan_[j][1]]));
+      to_input = (std::max)(to_input, nearest);
+    }
+    return std::sqrt((std::max)(to_result, to_input));
+  }
+
+  // deviation(v, y) > bound, with early exits (the common answer is no).
+  bool deviation_exceeds(std::uint32_t v, const Vec3& y, double bound) const
+  {
+    const std::vector<Vec3>& pts = *current_;
+    const std::uint32_t begin = fan_offsets_[v], end = fan_offsets_[v + 1];
+    const double b2 = bound * bound;
+    bool covered = false;
+    for(std::uint32_t i = begin; i < end && !covered; ++i)
+      covered = squared_distance_to_triangle(input_points_[v], y, pts[fan_[i][0]], pts[fan_[i][1]]) <= b2;
+    if(!covered && end > begin) return true;
+    for(std::uint32_t i = begin; i < end; ++i)
+    {
+      const Vec3 centroid = (1.0 / 3) * (y + pts[fan_[i][0]] + pts[fan_[i][1]]);
+      bool near = false;
+      for(std::uint32_t j = begin; j < end && !near; ++j)
+        near = squared_distance_to_triangle(centroid, input_points_[v], input_points_[fan_[j][0]],
+                                            input_points_[fan_[j][1]]) <= b2;
+      if(!near) return true;
+    }
+    return false;
+  }
+
+  // Fidelity is traded for quality where quality is poor: a vertex whose
+  // star's smallest angle a is below 40 degrees may deviate (40 / a)^2 times
+  // more, at most 3 times (a below 23 degrees). Measured on CGAL's samples
+  // and jittered copies (benchmark_surface): with no allowance the jittered
+  // elephant stayed at 17 degrees, where CGAL's angle smoothing reaches 21.1;
+  // larger caps let the worst slivers of the hand and dragon (which no move
+  // repairs) drag the result farther from the input than CGAL's.
+  double quality_allowance(std::uint32_t v, const Vec3& x) const
+  {
+    const std::vector<Vec3>& pts = *current_;
+    double worst_cos = -1;
+    for(std::uint32_t i = fan_offsets_[v]; i < fan_offsets_[v + 1]; ++i)
+    {
+      const Vec3* corner[3] = {&x, &pts[fan_[i][0]], &pts[fan_[i][1]]};
+      for(int k = 0; k < 3; ++k)
+      {
+        const Vec3 u = *corner[(k + 1) % 3] - *corner[k], w = *corner[(k + 2) % 3] - *corner[k];
+        const double m = std::sqrt(squared_length(u) * squared_length(w));
+        if(m > 0) worst_cos = (std::max)(worst_cos, dot(u, w) / m);
+      }
+    }
+    const double angle = std::acos((std::min)(1.0, worst_cos)) * 180 / 3.14159265358979323846;
+const double ratio = 40 / (std::max)(angle, 1e-9);
+    return angle >= 40 ? 1.0 : (std::min)(3.0, ratio * ratio);
+  }
+
+  // The move x -> q, shortened (and placed again) until v's input position
+  // is within its bound of the star, or no farther than it is now.
+  Vec3 limit_deviation(std::uint32_t v, const Vec3& x, const Vec3& q, Vec3& frame) const
+  {
+    const double bound = deviation_bound_ * quality_allowance(v, x);
+    if(!deviation_exceeds(v, q, bound)) return q;
+    const double allowed = (std::max)(bound, deviation(v, x));
+    double lo = 0, hi = 1;
+    Vec3 best = x, best_frame = frame;
+    for(int step = 0; step < 6; ++step)
+    {
+      const double s = 0.5 * (lo + hi);
+      Vec3 f = frame;
+      const Vec3 y = place(v, x + s * (q - x), f);
+      if(!deviation_exceeds(v, y, allowed)) { lo = s; best = y; best_frame = f; }
+      else hi = s;
+    }
+    frame = best_frame;
+    return best;
   }
 
   // Change of the enclosed volume when v moves from x to y, its neighbours staying.
@@ -495,12 +686,18 @@ private:
   }
 
   const std::vector<Vec3>* current_;
+  std::vector<std::array<std::uint32_t, 3>> faces_; // input faces
+  std::vector<Vec3> input_points_, face_normal_;
+  std::vector<int> face_patch_;
+  std::vector<std::uint32_t> vertex_face_offsets_, vertex_faces_;
+  mutable std::vector<std::uint32_t> hint_; // per vertex; each written only by its own vertex's projection
   double tolerance_;
   bool project_;
   std::vector<std::uint8_t> class_, on_geometry_;
   std::vector<std::uint32_t> fan_offsets_;
   std::vector<std::array<std::uint32_t, 2>> fan_;
   std::vector<double> budget_, committed_, pending_;
+  double deviation_bound_ = std::numeric_limits<double>::infinity(); // a distance
   std::vector<int> home_; // patch of a surface vertex, curve of a curve vertex
   std::vector<Vec3> frames_;
   std::vector<Triangles> patch_triangles_;
@@ -509,6 +706,23 @@ private:
   std::vector<std::unique_ptr<Triangle_tree>> patch_trees_;
   std::vector<std::unique_ptr<Segment_tree>> curve_trees_;
 };
+
+// Counts the vertices of a run by how they moved (`Result` is
+// Optimization_result): fixed, on a surface (with a surface tolerance,
+// surface vertices have motion 3), along a curve, free.
+template <class Result>
+void count_vertex_classes(const std::vector<std::uint8_t>& motion, const Boundary_geometry* geometry, Result& result)
+{
+  for(std::size_t v = 0; v < motion.size(); ++v)
+  {
+    const std::uint8_t m = motion[v];
+    const bool on_surface = geometry && geometry->vertex_class(v) == Boundary_geometry::SURFACE;
+    if(m == 0) ++result.fixed_vertices;
+    else if(m == 2 || on_surface) ++result.surface_vertices;
+    else if(m == 1) ++result.curve_vertices;
+    else ++result.free_vertices;
+  }
+}
 
 } // namespace internal
 } // namespace Variational_mesh_optimization

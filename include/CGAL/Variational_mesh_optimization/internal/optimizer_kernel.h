@@ -144,18 +144,24 @@ class Optimizer_kernel
 {
 public:
   static constexpr int K = Element::number_of_vertices;
+  // An element's local data: its K vertices, then (triangles) the reference
+  // normal its own normal must not flip against.
+  static constexpr int L = Element::local_size;
   using Element_vertices = std::array<std::uint32_t, K>;
 
   // `elements`: the first `number_of_energy_elements` carry energy; the
   // others only have to stay valid (for example, cells of a triangulation
   // that are outside the meshed domain). `motion_dimension[v]` is 0 for a
-  // vertex that must stay, 3 for a free vertex.
+  // vertex that must stay, 3 for a free vertex. Elements with a reference
+  // direction (L > K: triangles) need one per element in `references`.
   Optimizer_kernel(std::vector<Vec3>& points, const std::vector<Element_vertices>& elements,
                    std::size_t number_of_energy_elements, const std::vector<std::uint8_t>& motion_dimension,
-                   Boundary_motion* boundary = nullptr)
+                   Boundary_motion* boundary = nullptr, const std::vector<Vec3>* references = nullptr)
     : x_(points), elements_(elements), n_energy_(number_of_energy_elements), motion_(motion_dimension),
-      boundary_(boundary)
+      boundary_(boundary), references_(references)
   {
+    if(L > K && (!references_ || references_->size() != elements_.size()))
+      throw std::invalid_argument("these elements need one reference direction each");
     const bool slides = std::any_of(motion_.begin(), motion_.end(), [](std::uint8_t m) { return m == 1 || m == 2; });
     if(slides && !boundary_) throw std::invalid_argument("vertices with motion dimension 1 or 2 need frames and a projection");
     if(boundary_ && (boundary_->frames.size() != x_.size() || boundary_->on_geometry.size() != x_.size() ||
@@ -282,10 +288,12 @@ private:
   void gather(std::size_t e, Vec3* p) const
   {
     for(int k = 0; k < K; ++k) p[k] = x_[elements_[e][k]];
+    if constexpr(L > K) p[K] = (*references_)[e];
   }
   void gather_moved(std::size_t e, Vec3* p) const
   {
     for(int k = 0; k < K; ++k) p[k] = x_[elements_[e][k]] + direction_[elements_[e][k]];
+    if constexpr(L > K) p[K] = (*references_)[e];
   }
   bool has_moving_vertex(std::size_t e) const
   {
@@ -317,9 +325,9 @@ private:
       const double total = parallel_reduce_index(
         n_energy_, 0.0,
         [&](std::size_t e) {
-          Vec3 p[K];
+          Vec3 p[L];
           gather(e, p);
-          return Element::signed_measure(p);
+          return Element::size(p);
         },
         [](double a, double b) { return a + b; });
       std::fill(vertex_size_.begin(), vertex_size_.end(), n_energy_ ? total / double(n_energy_) : 1.0);
@@ -332,9 +340,9 @@ private:
       {
         const std::size_t e = incidence_[i] / K;
         if(e >= n_energy_) continue;
-        Vec3 p[K];
+        Vec3 p[L];
         gather(e, p);
-        sum += Element::signed_measure(p);
+        sum += Element::size(p);
         ++count;
       }
       vertex_size_[v] = count ? sum / count : 0.0;
@@ -396,7 +404,7 @@ private:
       {
         const std::size_t e = incidence_[i] / K;
         if(e >= n_energy_) continue;
-        Vec3 p[K];
+        Vec3 p[L];
         gather(e, p);
         Element::add_powered_vertex_derivatives(p, int(incidence_[i] % K), opt_.mu, ideal_size(e), opt_.exponent,
                                                 element_scratch_[e], g, H);
@@ -461,7 +469,7 @@ private:
       parallel_for_each_index(elements_.size(), [&](std::size_t e) {
         element_scratch_[e] = 1.0f;
         if(!has_moving_vertex(e)) return;
-        Vec3 q[K];
+        Vec3 q[L];
         gather_moved(e, q);
         const double measure = Element::signed_measure(q);
         if(!(measure > 0) || (Element::needs_exact_check(q, measure) && !Element::is_positive_exact(q)) ||
@@ -512,13 +520,14 @@ private:
         bool needs_look = false;
         for(std::uint32_t v : elements_[e]) needs_look = needs_look || step_changed_[v];
         if(!needs_look || !has_moving_vertex(e)) return;
-        Vec3 p[K], d[K];
+        Vec3 p[L], d[L];
         gather(e, p);
         for(int k = 0; k < K; ++k) d[k] = direction_[elements_[e][k]];
+        for(int k = K; k < L; ++k) d[k] = Vec3{0, 0, 0};
         const double t = Element::max_step(p, d, opt_.keep_fraction);
         if(t < 1) { s = float(0.9 * t); return; }
-        Vec3 q[K];
-        for(int k = 0; k < K; ++k) q[k] = p[k] + d[k];
+        Vec3 q[L];
+        for(int k = 0; k < L; ++k) q[k] = p[k] + d[k];
         const double measure = Element::signed_measure(q);
         if(!(measure > 0) || (Element::needs_exact_check(q, measure) && !Element::is_positive_exact(q)))
         { s = 0.5f; return; }
@@ -552,12 +561,16 @@ private:
   // parallel and the result does not depend on the thread count.
   void polish_worst_elements()
   {
-    const double cos_threshold = std::cos(15.0 * 3.14159265358979323846 / 180.0);
-    // The scratch floats are free here: mark the elements under 15 degrees.
+    // Elements under 15 degrees, or within 3 degrees of the worst one when
+    // the whole mesh is better than that (surfaces often are).
+    const double worst = std::acos((std::min)(1.0, (std::max)(-1.0, worst_.cos_min_angle)));
+    const double threshold = (std::max)(15.0 * 3.14159265358979323846 / 180.0, worst + 3.0 * 3.14159265358979323846 / 180.0);
+    const double cos_threshold = std::cos(threshold);
+    // The scratch floats are free here: mark the elements under the threshold.
     parallel_for_each_index(n_energy_, [&](std::size_t e) {
       element_scratch_[e] = -2.0f;
       if(!is_movable(e)) return;
-      Vec3 p[K];
+      Vec3 p[L];
       gather(e, p);
       double c_min, c_max;
       Element::angle_cosine_extremes(p, c_min, c_max);
@@ -590,7 +603,7 @@ private:
     for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
     {
       const std::size_t e = incidence_[i] / K;
-      Vec3 p[K];
+      Vec3 p[L];
       gather(e, p);
       p[incidence_[i] % K] = y;
       const double measure = Element::signed_measure(p);
@@ -617,7 +630,7 @@ private:
       {
         const std::size_t e = incidence_[i] / K;
         if(e >= n_energy_) continue;
-        Vec3 p[K];
+        Vec3 p[L];
         gather(e, p);
         Element::add_powered_vertex_derivatives(p, int(incidence_[i] % K), opt_.mu, ideal_size(e), 8.0,
                                                 Element::shape_scale(p), g, H);
@@ -678,7 +691,7 @@ private:
       n_energy_, Stats(),
       [&](std::size_t e) {
         Stats r;
-        Vec3 p[K];
+        Vec3 p[L];
         gather(e, p);
         const double scale = Element::shape_scale(p);
         element_scratch_[e] = float(scale);
@@ -706,7 +719,7 @@ private:
     worst_ = s;
     if(!is_cap_.empty())
       parallel_for_each_index(boundary_->caps.size(), [&](std::size_t i) {
-        Vec3 p[K];
+        Vec3 p[L];
         gather(boundary_->caps[i], p);
         Element::angle_cosine_extremes(p, cap_cos_[2 * i], cap_cos_[2 * i + 1]);
       });
@@ -724,6 +737,7 @@ private:
   std::size_t n_energy_;
   const std::vector<std::uint8_t>& motion_;
   Boundary_motion* boundary_;
+  const std::vector<Vec3>* references_;
   std::vector<std::uint32_t> incidence_offsets_, incidence_;
   Kernel_options opt_;
   Stats worst_;

@@ -7,6 +7,7 @@
 #ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_TETRAHEDRON_ELEMENT_H
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_TETRAHEDRON_ELEMENT_H
 
+#include <CGAL/Variational_mesh_optimization/internal/element_common.h>
 #include <CGAL/Variational_mesh_optimization/internal/vec3.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
@@ -38,9 +39,10 @@ inline double positive_cbrt(double x)
   return y;
 }
 
-struct Tetrahedron_element
+struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
 {
   static constexpr int number_of_vertices = 4;
+  static constexpr int local_size = 4; // an element's local data: its vertices
   // Ẽθ of the regular tetrahedron: 6 * 2^(1/3).
   static double ideal_shape_energy() { return 6.0 * std::cbrt(2.0); }
 
@@ -55,6 +57,8 @@ struct Tetrahedron_element
   static double det(const Vec3& a, const Vec3& b, const Vec3& c) { return dot(a, cross(b, c)); }
 
   static double signed_measure(const Vec3* x) { return det(x[1] - x[0], x[2] - x[0], x[3] - x[0]); }
+  // The size the isometric energy compares with its ideal.
+  static double size(const Vec3* x) { return signed_measure(x); }
   // signed_measure (six times the volume) of a regular tetrahedron with this edge length.
   static double measure_of_regular(double edge) { return edge * edge * edge / std::sqrt(2.0); }
 
@@ -135,35 +139,6 @@ struct Tetrahedron_element
   // The energy of the ideal element for weight mu: mu * 6 * 2^(1/3) + (1 - mu) * 2.
   static double ideal_energy(double mu) { return mu * ideal_shape_energy() + (1 - mu) * 2.0; }
 
-  // The optimized element energy f = (energy / ideal_energy)^p. With p = 1 it
-  // is the paper's energy up to a constant factor (1 for an ideal element);
-  // p > 1 weighs bad elements more (an L^p norm of the element energies).
-  static double powered_energy(const Vec3* x, double mu, double nu, double p, double inv_V23)
-  {
-    return power(energy(x, mu, nu, inv_V23) / ideal_energy(mu), p);
-  }
-  static double power(double x, double p)
-  {
-    return p == 0 ? 1.0 : p == 1 ? x : p == 2 ? x * x : std::pow(x, p);
-  }
-
-  // Adds the gradient and exact Hessian of powered_energy() with respect to
-  // local vertex k: grad f = p r^(p-1) grad e / c and
-  // hess f = p r^(p-1) hess e / c + p (p-1) r^(p-2) grad e grad e^T / c^2,
-  // with c = ideal_energy(mu) and r = e / c.
-  static void add_powered_vertex_derivatives(const Vec3* x, int k, double mu, double nu, double p, double inv_V23,
-                                             Vec3& g, Sym3& H)
-  {
-    Vec3 ge{0, 0, 0};
-    Sym3 He{0, 0, 0, 0, 0, 0};
-    const double c = ideal_energy(mu);
-    const double r = add_vertex_derivatives(x, k, mu, nu, inv_V23, ge, He) / c;
-    const double w = p * power(r, p - 1) / c;
-    g += w * ge;
-    for(int i = 0; i < 6; ++i) H[i] += w * He[i];
-    if(p != 1) add_outer(H, p * (p - 1) * power(r, p - 2) / (c * c), ge);
-  }
-
   // Largest t in (0, 1] such that V(x + s d) > keep * V(x) for all s in [0, t].
   // V along the motion is a cubic in s.
   static double max_step(const Vec3* x, const Vec3* d, double keep)
@@ -200,18 +175,7 @@ struct Tetrahedron_element
       if(r1 > 0 && r1 < 1) breaks[nb++] = r1;
     }
     breaks[nb++] = 1;
-    for(int i = 1; i < nb; ++i)
-    {
-      if(f(breaks[i]) > 0) continue;
-      double lo = breaks[i - 1], hi = breaks[i]; // f(lo) > 0 >= f(hi)
-      for(int it = 0; it < 40; ++it)
-      {
-        const double mid = 0.5 * (lo + hi);
-        if(f(mid) > 0) lo = mid; else hi = mid;
-      }
-      return lo;
-    }
-    return 1.0;
+    return last_positive_step(f, breaks, nb);
   }
 
   // Inward face normals: N_k = grad_{x_k} V, the normal of the face opposite x_k.

@@ -24,6 +24,54 @@ inline Vec3 cross(const Vec3& a, const Vec3& b)
 }
 inline double squared_length(const Vec3& a) { return dot(a, a); }
 
+// The point of triangle (a, b, c) closest to p, by the region it falls in
+// (Ericson, Real-Time Collision Detection, 5.1.5).
+// `interior`, if given, tells whether that point is inside the triangle
+// (not on an edge or a corner).
+inline Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c,
+                                      bool* interior = nullptr)
+{
+  if(interior) *interior = false;
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if(d1 <= 0 && d2 <= 0) return a;
+  const Vec3 bp = p - b;
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if(d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if(vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
+  const Vec3 cp = p - c;
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if(d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if(vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if(va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  const double denom = va + vb + vc;
+  if(!(denom > 0)) // degenerate triangle: the nearest point of its edges
+  {
+    auto on_segment = [&p](const Vec3& s, const Vec3& t) {
+      const Vec3 st = t - s;
+      const double l = squared_length(st);
+      double u = l > 0 ? dot(p - s, st) / l : 0;
+      u = u < 0 ? 0 : u > 1 ? 1 : u;
+      return s + u * st;
+    };
+    const Vec3 e[3] = {on_segment(a, b), on_segment(b, c), on_segment(c, a)};
+    int best = 0;
+    for(int i = 1; i < 3; ++i)
+      if(squared_length(p - e[i]) < squared_length(p - e[best])) best = i;
+    return e[best];
+  }
+  if(interior) *interior = true;
+  return a + (vb / denom) * ab + (vc / denom) * ac;
+}
+
+inline double squared_distance_to_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c)
+{
+  return squared_length(p - closest_point_on_triangle(p, a, b, c));
+}
+
 // Symmetric 3x3 matrix stored as (xx, yy, zz, xy, xz, yz).
 using Sym3 = std::array<double, 6>;
 

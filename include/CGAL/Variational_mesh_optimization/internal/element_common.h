@@ -1,0 +1,73 @@
+// What every element kind shares: the powered energy f = (e / e_ideal)^p the
+// kernel minimizes, with its derivatives from the element's own e, and the
+// root search behind each element's step bound.
+#ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_ELEMENT_COMMON_H
+#define CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_ELEMENT_COMMON_H
+
+#include <CGAL/Variational_mesh_optimization/internal/vec3.h>
+
+#include <cmath>
+
+namespace CGAL {
+namespace Variational_mesh_optimization {
+namespace internal {
+
+// Base of an element kind `E` (CRTP) that supplies E::energy(x, mu, size,
+// scale), E::add_vertex_derivatives(x, k, mu, size, scale, g, H) and
+// E::ideal_energy(mu).
+template <class E>
+struct Powered_energy
+{
+  static double power(double x, double p) { return p == 0 ? 1.0 : p == 1 ? x : p == 2 ? x * x : std::pow(x, p); }
+
+  // f = (energy / ideal_energy)^p. With p = 1 it is the paper's energy up to
+  // a constant factor (1 for an ideal element); p > 1 weighs bad elements
+  // more (an L^p norm of the element energies).
+  static double powered_energy(const Vec3* x, double mu, double size, double p, double scale)
+  {
+    return power(E::energy(x, mu, size, scale) / E::ideal_energy(mu), p);
+  }
+
+  // Adds the gradient and Hessian of powered_energy() with respect to local
+  // vertex k: grad f = p r^(p-1) grad e / c and
+  // hess f = p r^(p-1) hess e / c + p (p-1) r^(p-2) grad e grad e^T / c^2,
+  // with c = ideal_energy(mu), r = e / c, and hess e the element's own.
+  static void add_powered_vertex_derivatives(const Vec3* x, int k, double mu, double size, double p, double scale,
+                                             Vec3& g, Sym3& H)
+  {
+    Vec3 ge{0, 0, 0};
+    Sym3 He{0, 0, 0, 0, 0, 0};
+    const double c = E::ideal_energy(mu);
+    const double r = E::add_vertex_derivatives(x, k, mu, size, scale, ge, He) / c;
+    const double w = p * power(r, p - 1) / c;
+    g += w * ge;
+    for(int i = 0; i < 6; ++i) H[i] += w * He[i];
+    if(p != 1) add_outer(H, p * (p - 1) * power(r, p - 2) / (c * c), ge);
+  }
+};
+
+// f is positive at 0 and monotone between consecutive `breaks` (0 first, 1
+// last). Returns 1 if f stays positive on [0, 1], else the largest s found
+// by bisection before f's first root.
+template <class F>
+double last_positive_step(const F& f, const double* breaks, int count)
+{
+  for(int i = 1; i < count; ++i)
+  {
+    if(f(breaks[i]) > 0) continue;
+    double lo = breaks[i - 1], hi = breaks[i]; // f(lo) > 0 >= f(hi)
+    for(int it = 0; it < 40; ++it)
+    {
+      const double mid = 0.5 * (lo + hi);
+      if(f(mid) > 0) lo = mid; else hi = mid;
+    }
+    return lo;
+  }
+  return 1.0;
+}
+
+} // namespace internal
+} // namespace Variational_mesh_optimization
+} // namespace CGAL
+
+#endif

@@ -1,0 +1,168 @@
+// The surface half of the vmo program: `vmo optimize` and `vmo quality` on
+// triangle surface meshes (OFF, OBJ, PLY, STL, and MEDIT files that hold
+// triangles but no tetrahedra). Included by vmo.cpp.
+#ifndef VMO_TOOLS_SURFACE_COMMANDS_H
+#define VMO_TOOLS_SURFACE_COMMANDS_H
+
+#include <CGAL/IO/polygon_soup_io.h>
+#include <CGAL/Variational_mesh_optimization/IO/medit.h>
+#include <CGAL/Variational_mesh_optimization/optimize_triangle_mesh.h>
+#include <CGAL/Variational_mesh_optimization/triangle_mesh_quality.h>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+namespace vmo_tools {
+
+inline std::string lower_extension(const std::string& file)
+{
+  const std::size_t dot = file.find_last_of('.');
+  if(dot == std::string::npos || file.find('/', dot) != std::string::npos) return "";
+  std::string e = file.substr(dot + 1);
+  for(char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+
+inline bool is_polygon_file(const std::string& file)
+{
+  const std::string e = lower_extension(file);
+  return e == "off" || e == "obj" || e == "ply" || e == "stl";
+}
+
+/// A triangle surface as read from a file: points, triangles and, from a
+/// MEDIT file, its references (kept and written back).
+struct Surface_input
+{
+  std::vector<std::array<double, 3>> points;
+  std::vector<std::array<std::size_t, 3>> triangles;
+  bool medit = false;
+  CGAL::Variational_mesh_optimization::IO::Medit_mesh mesh; // when medit
+};
+
+inline Surface_input read_surface_input(const std::string& file)
+{
+  using CGAL::Variational_mesh_optimization::IO::File_error;
+  Surface_input in;
+  if(!is_polygon_file(file))
+  {
+    in.medit = true;
+    in.mesh = CGAL::Variational_mesh_optimization::IO::read_medit(file);
+    if(in.mesh.triangles.empty()) throw File_error(file + ": the mesh has neither tetrahedra nor triangles");
+    in.points = in.mesh.vertices;
+    for(const auto& t : in.mesh.triangles) in.triangles.push_back({std::size_t(t[0]), std::size_t(t[1]), std::size_t(t[2])});
+    return in;
+  }
+  std::vector<std::vector<std::size_t>> polygons;
+  std::vector<CGAL::Epick::Point_3> points;
+  {
+    std::ifstream probe(file);
+    if(!probe) throw File_error(file + ": cannot open the file");
+  }
+  if(!CGAL::IO::read_polygon_soup(file, points, polygons, CGAL::parameters::verbose(false)))
+    throw File_error(file + ": cannot read it as " + lower_extension(file) + " (malformed, truncated or empty)");
+  if(polygons.empty()) throw File_error(file + ": the file holds no faces");
+  for(const auto& p : points)
+  {
+    if(!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z()))
+      throw File_error(file + ": vertex " + std::to_string(in.points.size()) + " has a coordinate that is not finite");
+    in.points.push_back({p.x(), p.y(), p.z()});
+  }
+  for(std::size_t f = 0; f < polygons.size(); ++f)
+  {
+    if(polygons[f].size() != 3)
+      throw File_error(file + ": face " + std::to_string(f) + " has " + std::to_string(polygons[f].size()) +
+                       " vertices; only triangle meshes can be optimized");
+    for(std::size_t v : polygons[f])
+      if(v >= points.size())
+        throw File_error(file + ": face " + std::to_string(f) + " refers to vertex " + std::to_string(v) + " but there are " +
+                         std::to_string(points.size()) + " vertices");
+    in.triangles.push_back({polygons[f][0], polygons[f][1], polygons[f][2]});
+  }
+  return in;
+}
+
+/// Writes the surface to `file` in the format its extension names (MEDIT
+/// otherwise, with the input's references when it came from MEDIT), through
+/// a temporary file renamed at the end: no partial output on failure.
+inline void write_surface_atomically(const std::string& file, const Surface_input& s)
+{
+  using CGAL::Variational_mesh_optimization::IO::File_error;
+  if(!is_polygon_file(file))
+  {
+    CGAL::Variational_mesh_optimization::IO::Medit_mesh m;
+    if(s.medit) m = s.mesh;
+    else
+      for(const auto& t : s.triangles)
+      {
+        m.triangles.push_back({int(t[0]), int(t[1]), int(t[2])});
+        m.triangle_references.push_back(0);
+      }
+    m.vertices = s.points;
+    if(m.vertex_references.size() != m.vertices.size()) m.vertex_references.assign(m.vertices.size(), 0);
+    if(!s.medit) m.sections = {{"Vertices", ""}, {"Triangles", ""}};
+    CGAL::Variational_mesh_optimization::IO::write_medit_atomically(file, m);
+    return;
+  }
+  const std::string tmp = file + ".tmp." + std::to_string(::getpid()) + "." + lower_extension(file);
+  std::vector<CGAL::Epick::Point_3> points;
+  for(const auto& p : s.points) points.emplace_back(p[0], p[1], p[2]);
+  std::vector<std::vector<std::size_t>> polygons;
+  for(const auto& t : s.triangles) polygons.push_back({t[0], t[1], t[2]});
+  if(!CGAL::IO::write_polygon_soup(tmp, points, polygons, CGAL::parameters::stream_precision(17)) ||
+     std::rename(tmp.c_str(), file.c_str()) != 0)
+  {
+    std::remove(tmp.c_str());
+    throw File_error(file + ": cannot write");
+  }
+}
+
+inline std::string json_surface_quality(const CGAL::Variational_mesh_optimization::Triangle_mesh_quality& q)
+{
+  std::ostringstream o;
+  o.precision(10);
+  o << "{\"triangles\": " << q.number_of_triangles << ", \"min_angle\": " << q.min_angle
+    << ", \"max_angle\": " << q.max_angle << ", \"triangles_min_angle_below_10\": " << q.triangles_with_min_angle_below_10
+    << ", \"triangles_max_angle_above_160\": " << q.triangles_with_max_angle_above_160
+    << ", \"max_aspect_ratio\": " << q.max_aspect_ratio << ", \"mean_aspect_ratio\": " << q.mean_aspect_ratio
+    << ", \"area_ratio\": " << q.area_ratio << ", \"degenerate\": " << q.degenerate
+    << ", \"angle_histogram_10_degree_bins\": [";
+  for(std::size_t i = 0; i < q.angle_histogram.size(); ++i) o << (i ? ", " : "") << q.angle_histogram[i];
+  o << "]}";
+  return o.str();
+}
+
+inline void print_surface_quality(std::ostream& out, const CGAL::Variational_mesh_optimization::Triangle_mesh_quality& q)
+{
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "triangles           %zu\nmin angle           %.3f\nmax angle           %.3f\n"
+                "min angle < 10      %zu\nmax angle > 160     %zu\nmax aspect ratio    %.4g\n"
+                "mean aspect ratio   %.4f\narea ratio          %.4g\ndegenerate          %zu\n",
+                q.number_of_triangles, q.min_angle, q.max_angle, q.triangles_with_min_angle_below_10,
+                q.triangles_with_max_angle_above_160, q.max_aspect_ratio, q.mean_aspect_ratio, q.area_ratio,
+                q.degenerate);
+  out << line << "angle histogram (10-degree bins):";
+  for(std::size_t c : q.angle_histogram) out << ' ' << c;
+  out << '\n';
+}
+
+inline double diagonal_of(const std::vector<std::array<double, 3>>& points)
+{
+  if(points.empty()) return 0;
+  std::array<double, 3> lo = points.front(), hi = points.front();
+  for(const auto& p : points)
+    for(int c = 0; c < 3; ++c) { lo[c] = std::min(lo[c], p[c]); hi[c] = std::max(hi[c], p[c]); }
+  return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+}
+
+} // namespace vmo_tools
+
+#endif

@@ -217,6 +217,7 @@ int main(int argc, char** argv)
   md << "| surface | vertices | method | min angle | max angle | < 10° | > 160° | Hausdorff / diag | flips | flat | seconds |\n"
      << "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   int passed = 0, failed = 0;
+  std::string verdicts;
   for(Case& c : cases)
   {
     const double diagonal = vmo_tools::bounding_box_diagonal(c.start);
@@ -234,33 +235,52 @@ int main(int argc, char** argv)
     start.q = VMO::triangle_mesh_quality(point_array(c.start), triangle_array(c.start));
     row("start", start);
 
-    auto run_ours = [&](double mu) {
+    auto run_ours = [&](double mu, int run_iterations) {
       Surface sm = c.start;
       Edge_flags sharp = sharp_edges(sm);
       const double t0 = now();
       CGAL::variational_optimize_surface_mesh(
-        sm, VMO::parameters::mu(mu, CGAL::parameters::number_of_iterations(iterations).edge_is_constrained_map(sharp))
+        sm, VMO::parameters::mu(mu, CGAL::parameters::number_of_iterations(run_iterations).edge_is_constrained_map(sharp))
               .deviation_tolerance(deviation));
       const double t = now() - t0;
       sm.remove_property_map(sharp);
       return measure(c.start, sm, t, diagonal);
     };
-    const Result conformal = run_ours(1.0), isometric = run_ours(0.5);
+    const Result conformal = run_ours(1.0, iterations), isometric = run_ours(0.5, iterations);
     row("vmo conformal", conformal);
     row("vmo isometric", isometric);
 
     Result angle;
+    bool angle_stopped_early = false;
     {
+      auto smooth = [&](Surface& sm, int run_iterations) {
+        Edge_flags sharp = sharp_edges(sm);
+        const double t0 = now();
+        PMP::angle_and_area_smoothing(sm, CGAL::parameters::number_of_iterations(run_iterations)
+                                            .use_area_smoothing(false)
+                                            .edge_is_constrained_map(sharp));
+        const double t = now() - t0;
+        sm.remove_property_map(sharp);
+        return t;
+      };
       Surface sm = c.start;
-      Edge_flags sharp = sharp_edges(sm);
-      const double t0 = now();
-      PMP::angle_and_area_smoothing(sm, CGAL::parameters::number_of_iterations(iterations)
-                                          .use_area_smoothing(false)
-                                          .edge_is_constrained_map(sharp));
-      const double t = now() - t0;
-      sm.remove_property_map(sharp);
+      const double t = smooth(sm, iterations);
       angle = measure(c.start, sm, t, diagonal);
       row("CGAL angle smoothing", angle);
+      // CGAL's angle smoothing gives up after its first iteration on some
+      // inputs (self-intersecting ones): say so, and show ours after one.
+      if(iterations > 1)
+      {
+        Surface once = c.start;
+        smooth(once, 1);
+        angle_stopped_early = point_array(once) == point_array(sm);
+      }
+    }
+    Result conformal_once;
+    if(angle_stopped_early)
+    {
+      conformal_once = run_ours(1.0, 1);
+      row("vmo conformal, 1 iteration", conformal_once);
     }
     Result relaxation;
     {
@@ -281,17 +301,31 @@ int main(int argc, char** argv)
                     conformal.hausdorff <= angle.hausdorff * 1.0000001 && conformal.flipped == 0 &&
                     conformal.q.degenerate == 0 && conformal.seconds <= angle.seconds;
     (ok ? passed : failed)++;
-    std::printf("%s: %s (conformal %.2f / %.2f vs best CGAL %.2f / %.2f; Hausdorff %.2e vs %.2e; %.3f s vs %.3f s)\n",
-                c.name.c_str(), ok ? "meets the targets" : "misses a target", conformal.q.min_angle,
-                conformal.q.max_angle, best_min, best_max, conformal.hausdorff, angle.hausdorff, conformal.seconds,
-                angle.seconds);
+    char verdict[512];
+    std::snprintf(verdict, sizeof verdict,
+                  "%s: %s (conformal %.2f / %.2f vs best CGAL %.2f / %.2f; Hausdorff %.2e vs %.2e; %.3f s vs %.3f s)",
+                  c.name.c_str(), ok ? "meets the targets" : "misses a target", conformal.q.min_angle,
+                  conformal.q.max_angle, best_min, best_max, conformal.hausdorff, angle.hausdorff, conformal.seconds,
+                  angle.seconds);
+    std::string line = verdict;
+    if(angle_stopped_early)
+    {
+      std::snprintf(verdict, sizeof verdict,
+                    "; CGAL's angle smoothing stopped after its first iteration (its 1-iteration result is the same), "
+                    "vmo after 1 iteration: %.2f / %.2f, %zu under 10°, Hausdorff %.2e, %.3f s",
+                    conformal_once.q.min_angle, conformal_once.q.max_angle,
+                    conformal_once.q.triangles_with_min_angle_below_10, conformal_once.hausdorff, conformal_once.seconds);
+      line += verdict;
+    }
+    verdicts += "- " + line + "\n";
+    std::printf("%s\n", line.c_str());
   }
   if(!out.empty())
   {
     const std::string tmp = out + ".tmp";
     std::ofstream f(tmp);
     f << "Command: `benchmark_surface --iterations " << iterations << (threads ? " --threads " + std::to_string(threads) : "")
-      << "`\n\n" << md.str();
+      << "`\n\n" << md.str() << "\n" << verdicts;
     f.close();
     if(!f || std::rename(tmp.c_str(), out.c_str()) != 0) { std::fprintf(stderr, "cannot write %s\n", out.c_str()); return 1; }
   }

@@ -19,6 +19,7 @@
 #include <CGAL/boost/graph/graph_traits_Linear_cell_complex_for_combinatorial_map.h>
 #include <CGAL/Polygon_mesh_processing/bbox.h>
 #include <CGAL/Polygon_mesh_processing/detect_features.h>
+#include <CGAL/Polygon_mesh_processing/distance.h>
 #include <CGAL/Polygon_mesh_processing/measure.h>
 #include <CGAL/Polyhedron_3.h>
 #include <CGAL/Surface_mesh.h>
@@ -181,6 +182,28 @@ static void test_other_face_graphs(const std::string& file, const Mesh& referenc
   CHECK_MSG(same_points(lcc), "Linear_cell_complex result differs from Surface_mesh's");
 }
 
+// The deviation bound (default 0.05 of the mean edge length, up to 3 times
+// that where the star is poor) keeps the result near the input: its
+// symmetric Hausdorff distance stays within 4 such bounds (moves are bounded
+// one vertex at a time, neighbours move together), and below what the same
+// run reaches with no bound.
+static void test_deviation_is_bounded(const std::string& name, const Mesh& input)
+{
+  double edges = 0;
+  for(auto e : input.edges()) edges += PMP::edge_length(e, input);
+  const double bound = 0.05 * edges / double(input.number_of_edges()), d = diagonal(input);
+  auto distance = [&](double tolerance) {
+    Mesh m = input;
+    CGAL::variational_optimize_surface_mesh(m, VMO::parameters::deviation_tolerance(tolerance));
+    return PMP::bounded_error_symmetric_Hausdorff_distance<CGAL::Sequential_tag>(m, input, 1e-4 * bound);
+  };
+  const double bounded = distance(0.05), unbounded = distance(1e30);
+  std::printf("%s: Hausdorff distance %.3g bounds (%.2e of the diagonal), %.3g with no bound\n", name.c_str(),
+              bounded / bound, bounded / d, unbounded / bound);
+  CHECK_MSG(bounded <= 4 * bound, "%s: Hausdorff distance %.3g bounds", name.c_str(), bounded / bound);
+  CHECK_MSG(bounded < unbounded, "%s: the bound changed nothing", name.c_str());
+}
+
 static void test_bad_input_is_rejected()
 {
   auto message = [](Mesh m) {
@@ -214,6 +237,8 @@ int main(int argc, char** argv)
   Mesh fandisk = read(data + "/meshes/fandisk.off");
   CGAL::variational_optimize_surface_mesh(fandisk);
   test_other_face_graphs(data + "/meshes/fandisk.off", fandisk);
+  test_deviation_is_bounded("elephant", elephant);
+  test_deviation_is_bounded("fandisk", read(data + "/meshes/fandisk.off"));
   test_bad_input_is_rejected();
   return vmo_test::finish();
 }

@@ -567,8 +567,9 @@ private:
 
   // How far v's star with v at y is from the input near v: the larger of
   // the distance from v's input position to the star (input to result) and
-  // the distances from the star's face centroids to v's input star (result
-  // to input; the input star is part of the input surface, so this is an
+  // the distances from sample points of the star (face centroids, midpoints
+  // of the edges at v) to the input stars of the sample's vertices (result
+  // to input; those stars are part of the input surface, so this is an
   // upper bound).
   double deviation(std::uint32_t v, const Vec3& y) const
   {
@@ -577,14 +578,12 @@ private:
     double to_result = std::numeric_limits<double>::infinity(), to_input = 0;
     for(std::uint32_t i = begin; i < end; ++i)
     {
-      const Vec3& b = pts[fan_[i][0]];
-      const Vec3& c = pts[fan_[i][1]];
-      to_result = (std::min)(to_result, squared_distance_to_triangle(input_points_[v], y, b, c));
-      const Vec3 centroid = (1.0 / 3) * (y + b + c);
-      double nearest = std::numeric_limits<double>::infinity();
-      for(std::uint32_t j = begin; j < end; ++j)
-        nearest = (std::min)(nearest, squared_distance_to_triangle(centroid, input_points_[v], input_points_[fan_[j][0]], input_points_[fan_[j][1]]));
-      to_input = (std::max)(to_input, nearest);
+      const std::uint32_t b = fan_[i][0], c = fan_[i][1];
+      to_result = (std::min)(to_result, squared_distance_to_triangle(input_points_[v], y, pts[b], pts[c]));
+      to_input = (std::max)(to_input, squared_distance_to_input_star((1.0 / 3) * (y + pts[b] + pts[c]), v));
+      const Vec3 midpoint = 0.5 * (y + pts[b]);
+      to_input = (std::max)(to_input, (std::min)(squared_distance_to_input_star(midpoint, v),
+                                                 squared_distance_to_input_star(midpoint, b)));
     }
     return std::sqrt((std::max)(to_result, to_input));
   }
@@ -601,13 +600,28 @@ private:
     if(!covered && end > begin) return true;
     for(std::uint32_t i = begin; i < end; ++i)
     {
-      const Vec3 centroid = (1.0 / 3) * (y + pts[fan_[i][0]] + pts[fan_[i][1]]);
-      bool near = false;
-      for(std::uint32_t j = begin; j < end && !near; ++j)
-        near = squared_distance_to_triangle(centroid, input_points_[v], input_points_[fan_[j][0]],
-                                            input_points_[fan_[j][1]]) <= b2;
-      if(!near) return true;
+      const std::uint32_t b = fan_[i][0], c = fan_[i][1];
+      if(!near_input_star((1.0 / 3) * (y + pts[b] + pts[c]), v, b2)) return true;
+      const Vec3 midpoint = 0.5 * (y + pts[b]);
+      if(!near_input_star(midpoint, v, b2) && !near_input_star(midpoint, b, b2)) return true;
     }
+    return false;
+  }
+
+  double squared_distance_to_input_star(const Vec3& p, std::uint32_t v) const
+  {
+    double nearest = std::numeric_limits<double>::infinity();
+    for(std::uint32_t j = fan_offsets_[v]; j < fan_offsets_[v + 1]; ++j)
+      nearest = (std::min)(nearest, squared_distance_to_triangle(p, input_points_[v], input_points_[fan_[j][0]],
+                                                                 input_points_[fan_[j][1]]));
+    return nearest;
+  }
+  bool near_input_star(const Vec3& p, std::uint32_t v, double squared_bound) const
+  {
+    for(std::uint32_t j = fan_offsets_[v]; j < fan_offsets_[v + 1]; ++j)
+      if(squared_distance_to_triangle(p, input_points_[v], input_points_[fan_[j][0]], input_points_[fan_[j][1]]) <=
+         squared_bound)
+        return true;
     return false;
   }
 
@@ -633,7 +647,7 @@ private:
       }
     }
     const double angle = std::acos((std::min)(1.0, worst_cos)) * 180 / 3.14159265358979323846;
-const double ratio = 40 / (std::max)(angle, 1e-9);
+    const double ratio = 40 / (std::max)(angle, 1e-9);
     return angle >= 40 ? 1.0 : (std::min)(3.0, ratio * ratio);
   }
 

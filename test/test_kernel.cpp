@@ -50,6 +50,9 @@ static void test_regular_tetrahedron()
   if(Tetrahedron_element::signed_measure(x) < 0) std::swap(x[0], x[1]);
   const double e = Tetrahedron_element::energy(x, 1.0, 1.0);
   CHECK_MSG(std::abs(e - 6 * std::cbrt(2.0)) < 1e-12, "regular tetrahedron energy %.15g", e);
+  // The literal ideal energies are the regular elements' own.
+  CHECK(std::abs(Tetrahedron_element::ideal_shape_energy() - 6 * std::cbrt(2.0)) < 1e-14);
+  CHECK(std::abs(Triangle_element::ideal_shape_energy() - 2 * std::sqrt(3.0)) < 1e-14);
   const double V = Tetrahedron_element::signed_measure(x);
   CHECK(std::abs(Tetrahedron_element::energy(x, 0.0, V) - 2.0) < 1e-12);
   // The regular tetrahedron is a critical point of the angle energy.

@@ -182,7 +182,8 @@ public:
     direction_.assign(n, Vec3{0, 0, 0});
     if(opt_.mu < 1) vertex_size_.assign(n, 0.0);
     element_scratch_.assign(elements_.size(), 1.0f);
-    step_changed_.assign(n, 1);
+    step_changed_.assign(n, 0);
+    peak_list_bytes_ = 0;
     if(boundary_ && !boundary_->caps.empty())
     {
       is_cap_.assign(n_energy_, 0);
@@ -239,7 +240,7 @@ public:
   std::size_t working_memory_bytes(const Kernel_options& o) const
   {
     return x_.size() * (sizeof(Vec3) + 1 + (o.mu < 1 ? sizeof(double) : 0)) + elements_.size() * sizeof(float) +
-           incidence_offsets_.size() * sizeof(std::uint32_t) + incidence_.size() * sizeof(std::uint32_t);
+           incidence_offsets_.size() * sizeof(std::uint32_t) + incidence_.size() * sizeof(std::uint32_t) + peak_list_bytes_;
   }
 
 private:
@@ -507,50 +508,96 @@ private:
   // the loop always ends with a valid mesh.
   void control_steps()
   {
-    // The guard compares cosines with those measured on the current mesh.
     const int scaling_rounds = 12;
-    // After the first round only elements with a vertex whose step changed
-    // need a new look: the others gave 1 and would give 1 again.
-    std::fill(step_changed_.begin(), step_changed_.end(), std::uint8_t(1));
+    // Round 0 looks at every element with a moving vertex. Later rounds look
+    // only at the elements of vertices whose step just changed (the others
+    // gave 1 and would give 1 again), through lists, so a round costs what
+    // it changes rather than a pass over the mesh. Each element's scale
+    // depends only on its own vertices: the lists' order does not matter.
+    std::vector<std::uint32_t>& changed = changed_vertices_;
     for(int round = 0;; ++round)
     {
-      parallel_for_each_index(elements_.size(), [&](std::size_t e) {
-        float& s = element_scratch_[e];
-        s = 1.0f;
-        bool needs_look = false;
-        for(std::uint32_t v : elements_[e]) needs_look = needs_look || step_changed_[v];
-        if(!needs_look || !has_moving_vertex(e)) return;
-        Vec3 p[L], d[L];
-        gather(e, p);
-        for(int k = 0; k < K; ++k) d[k] = direction_[elements_[e][k]];
-        for(int k = K; k < L; ++k) d[k] = Vec3{0, 0, 0};
-        const double t = Element::max_step(p, d, opt_.keep_fraction);
-        if(t < 1) { s = float(0.9 * t); return; }
-        Vec3 q[L];
-        for(int k = 0; k < L; ++k) q[k] = p[k] + d[k];
-        const double measure = Element::signed_measure(q);
-        if(!(measure > 0) || (Element::needs_exact_check(q, measure) && !Element::is_positive_exact(q)))
-        { s = 0.5f; return; }
-        if(violates_guard(e, q)) s = 0.5f;
-      });
       const bool last = round >= scaling_rounds;
-      const std::size_t changed = parallel_reduce_index(
-        x_.size(), std::size_t(0),
-        [&](std::size_t v) -> std::size_t {
-          Vec3& d = direction_[v];
-          step_changed_[v] = 0;
-          if(d[0] == 0 && d[1] == 0 && d[2] == 0) return 0;
-          float s = 1.0f;
+      auto rescale = [&](std::size_t v) -> std::uint8_t {
+        Vec3& d = direction_[v];
+        if(d[0] == 0 && d[1] == 0 && d[2] == 0) return 0;
+        float s = 1.0f;
+        for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
+          s = (std::min)(s, element_scratch_[incidence_[i] / K]);
+        if(s >= 1.0f) return 0;
+        d = last ? Vec3{0, 0, 0} : double(s) * d;
+        return 1;
+      };
+      changed.clear();
+      if(round == 0)
+      {
+        parallel_for_each_index(elements_.size(), [&](std::size_t e) {
+          element_scratch_[e] = has_moving_vertex(e) ? step_scale(e) : 1.0f;
+        });
+        parallel_for_each_index(x_.size(), [&](std::size_t v) { step_changed_[v] = rescale(v); });
+        for(std::size_t v = 0; v < x_.size(); ++v)
+          if(step_changed_[v]) changed.push_back(std::uint32_t(v));
+        std::fill(element_scratch_.begin(), element_scratch_.end(), 1.0f);
+      }
+      else
+      {
+        // 2 marks an element already listed (no scale is above 1).
+        active_elements_.clear();
+        for(std::uint32_t v : previously_changed_)
           for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
-            s = (std::min)(s, element_scratch_[incidence_[i] / K]);
-          if(s >= 1.0f) return 0;
-          d = last ? Vec3{0, 0, 0} : double(s) * d;
-          step_changed_[v] = 1;
-          return 1;
-        },
-        [](std::size_t a, std::size_t b) { return a + b; });
-      if(changed == 0) break;
+          {
+            const std::uint32_t e = incidence_[i] / K;
+            if(element_scratch_[e] == 2.0f) continue;
+            element_scratch_[e] = 2.0f;
+            active_elements_.push_back(e);
+          }
+        parallel_for_each_index(active_elements_.size(), [&](std::size_t i) {
+          const std::uint32_t e = active_elements_[i];
+          element_scratch_[e] = has_moving_vertex(e) ? step_scale(e) : 1.0f;
+        });
+        // Bit 2 marks a vertex already listed.
+        candidate_vertices_.clear();
+        for(std::uint32_t e : active_elements_)
+          for(std::uint32_t v : elements_[e])
+            if(!(step_changed_[v] & 2))
+            {
+              step_changed_[v] |= 2;
+              candidate_vertices_.push_back(v);
+            }
+        parallel_for_each_index(candidate_vertices_.size(), [&](std::size_t i) {
+          const std::uint32_t v = candidate_vertices_[i];
+          step_changed_[v] = rescale(v);
+        });
+        for(std::uint32_t v : candidate_vertices_)
+          if(step_changed_[v]) changed.push_back(v);
+        for(std::uint32_t e : active_elements_) element_scratch_[e] = 1.0f;
+      }
+      if(changed.empty()) break;
+      previously_changed_.swap(changed);
     }
+    peak_list_bytes_ = (std::max)(peak_list_bytes_, sizeof(std::uint32_t) * (active_elements_.capacity() + candidate_vertices_.capacity() +
+                                                                      changed_vertices_.capacity() + previously_changed_.capacity()));
+    std::vector<std::uint32_t>().swap(active_elements_);
+    std::vector<std::uint32_t>().swap(candidate_vertices_);
+    std::vector<std::uint32_t>().swap(previously_changed_);
+    std::vector<std::uint32_t>().swap(changed_vertices_);
+  }
+
+  // The scale element e asks of its vertices' steps: 1 if the full move
+  // keeps it valid (and within the guard), else a smaller factor.
+  float step_scale(std::size_t e) const
+  {
+    Vec3 p[L], d[L];
+    gather(e, p);
+    for(int k = 0; k < K; ++k) d[k] = direction_[elements_[e][k]];
+    for(int k = K; k < L; ++k) d[k] = Vec3{0, 0, 0};
+    const double t = Element::max_step(p, d, opt_.keep_fraction);
+    if(t < 1) return float(0.9 * t);
+    Vec3 q[L];
+    for(int k = 0; k < L; ++k) q[k] = p[k] + d[k];
+    const double measure = Element::signed_measure(q);
+    if(!(measure > 0) || (Element::needs_exact_check(q, measure) && !Element::is_positive_exact(q))) return 0.5f;
+    return violates_guard(e, q) ? 0.5f : 1.0f;
   }
 
   // The sum of element energies trades a few bad elements for many good ones.
@@ -748,6 +795,10 @@ private:
   // control_steps() then uses it for the step scale each element proposes.
   std::vector<float> element_scratch_;
   std::vector<std::uint8_t> step_changed_; // per vertex, during step control
+  // Step control's lists (elements to look at, vertices to rescale, vertices
+  // whose step changed), alive during control_steps() only.
+  std::vector<std::uint32_t> active_elements_, candidate_vertices_, changed_vertices_, previously_changed_;
+  std::size_t peak_list_bytes_ = 0; // their largest footprint in this run, for working_memory_bytes()
   std::vector<std::uint8_t> is_cap_;       // per energy element, when the boundary has caps
   std::vector<double> cap_cos_;            // each cap's own (cos of min angle, cos of max angle)
 

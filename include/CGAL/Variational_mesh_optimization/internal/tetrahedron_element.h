@@ -43,8 +43,12 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
 {
   static constexpr int number_of_vertices = 4;
   static constexpr int local_size = 4; // an element's local data: its vertices
-  // Ẽθ of the regular tetrahedron: 6 * 2^(1/3).
-  static double ideal_shape_energy() { return 6.0 * std::cbrt(2.0); }
+  // Ẽθ of the regular tetrahedron, 6 * 2^(1/3), as a literal: it is used per
+  // element and vertex, and with -frounding-math (which CGAL requires) the
+  // compiler does not fold std::cbrt(2.0). The literal is what 6 *
+  // std::cbrt(2.0) gives with glibc (one ulp above the rounded value), so
+  // results did not change when the call was replaced.
+  static constexpr double ideal_shape_energy() { return 7.5595262993692405; }
 
   // Even permutations bringing local vertex k to position 0 (an odd one would
   // flip the sign of V).

@@ -32,7 +32,7 @@ struct Triangle_element : Powered_energy<Triangle_element>
   static constexpr int local_size = 4; // three vertices, then the reference normal
 
   // Ẽθ of the equilateral triangle: 2 sqrt(3).
-  static double ideal_shape_energy() { return 2.0 * std::sqrt(3.0); }
+  static constexpr double ideal_shape_energy() { return 3.4641016151377544; } // 2 sqrt(3)
   static double ideal_energy(double mu) { return mu * ideal_shape_energy() + (1 - mu) * 2.0; }
 
   static Vec3 area_vector(const Vec3* x) { return cross(x[1] - x[0], x[2] - x[0]); }

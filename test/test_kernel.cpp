@@ -696,7 +696,7 @@ static void test_interface_between_subdomains()
 // Sizing: with the size energy alone (mu = 0) and one edge length for the
 // whole mesh, element volumes become more uniform than with sizes from the
 // neighbours; a field that grows with x makes the elements on the right
-// larger than with a uniform size. Bad sizes are refused.
+// larger than with a uniform size (right and left thirds compared). Bad sizes are refused.
 static void test_sizing_field()
 {
   auto volumes = [](const Lattice& m) {
@@ -720,7 +720,11 @@ static void test_sizing_field()
     {
       double cx = 0;
       for(int v : m.tets[t]) cx += m.points[v][0] / 4;
-      (cx < 3 ? l : r) += vol[t];
+      // Outer thirds (x in [0, 6]): the fixed boundary pins the halves'
+      // totals, so the halves barely differ (1-3%, seed-dependent); the
+      // thirds differ by 9-12% on every seed from 1 to 8.
+      if(cx < 2) l += vol[t];
+      if(cx > 4) r += vol[t];
     }
     return r / l;
   };
@@ -739,7 +743,7 @@ static void test_sizing_field()
   CHECK_MSG(s_uniform < 0.8 * s_start, "volume spread: start %.3f, uniform size %.3f", s_start, s_uniform);
   const double r_uniform = right_over_left(uniform_size, volumes(uniform_size));
   const double r_growing = right_over_left(growing, volumes(growing));
-  CHECK_MSG(r_growing > r_uniform + 0.01, "right/left volume: uniform %.3f, growing field %.3f", r_uniform, r_growing);
+  CHECK_MSG(r_growing > r_uniform + 0.05, "right/left volume: uniform %.3f, growing field %.3f", r_uniform, r_growing);
   bool thrown = false;
   Lattice m = start;
   try { VMO::optimize_tetrahedral_mesh(m.points, m.tets, VMO::parameters::mu(0.5).sizing_field(-1.0)); }

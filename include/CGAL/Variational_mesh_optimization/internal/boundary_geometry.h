@@ -40,6 +40,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <tuple>
 #include <vector>
 
@@ -394,30 +395,12 @@ public:
     for(std::size_t v = 0; v < n; ++v)
       if(class_[v] == CURVE) home_[v] = curve_number[find(curve_parent, vertex_features[v][0])];
 
-    // Search trees, on the input positions; only homes of movable vertices need one.
-    std::vector<char> patch_used(patch_triangles_.size(), 0), curve_used(curve_segments_.size(), 0);
-    for(std::size_t v = 0; v < n; ++v)
-    {
-      if(class_[v] == SURFACE) patch_used[home_[v]] = 1;
-      if(class_[v] == CURVE) curve_used[home_[v]] = 1;
-    }
+    // Search trees, on the input positions, are built on first use: surface
+    // vertices mostly find their closest point by a local walk.
     patch_trees_.resize(patch_triangles_.size());
-    for(std::size_t p = 0; p < patch_triangles_.size(); ++p)
-      if(patch_used[p])
-      {
-        patch_trees_[p] = std::make_unique<Triangle_tree>(patch_triangles_[p].begin(), patch_triangles_[p].end());
-        patch_trees_[p]->accelerate_distance_queries();
-        // The first query builds the search structure: do it now, before concurrent use.
-        patch_trees_[p]->closest_point(patch_triangles_[p].front().vertex(0));
-      }
+    patch_tree_built_ = std::make_unique<std::once_flag[]>(patch_triangles_.size());
     curve_trees_.resize(curve_segments_.size());
-    for(std::size_t c = 0; c < curve_segments_.size(); ++c)
-      if(curve_used[c])
-      {
-        curve_trees_[c] = std::make_unique<Segment_tree>(curve_segments_[c].begin(), curve_segments_[c].end());
-        curve_trees_[c]->accelerate_distance_queries();
-        curve_trees_[c]->closest_point(curve_segments_[c].front().source());
-      }
+    curve_tree_built_ = std::make_unique<std::once_flag[]>(curve_segments_.size());
   }
 
   const std::vector<Vec3>& frames() const { return frames_; }
@@ -470,13 +453,13 @@ public:
     {
       Vec3 local;
       if(local_closest_point(v, p, local, frame)) return local;
-      const auto hit = patch_trees_[home_[v]]->closest_point_and_primitive(q);
+      const auto hit = patch_tree(home_[v]).closest_point_and_primitive(q);
       frame = patch_normals_[home_[v]][std::size_t(hit.second - patch_triangles_[home_[v]].begin())];
       return Vec3{hit.first.x(), hit.first.y(), hit.first.z()};
     }
     if(class_[v] == CURVE)
     {
-      const auto hit = curve_trees_[home_[v]]->closest_point_and_primitive(q);
+      const auto hit = curve_tree(home_[v]).closest_point_and_primitive(q);
       const K::Vector_3 t = hit.second->to_vector();
       const double len = std::sqrt(t.squared_length());
       if(len > 0) frame = Vec3{t.x() / len, t.y() / len, t.z() / len};
@@ -485,12 +468,20 @@ public:
     return p;
   }
 
-  /// Distance from vertex v at `p` to its input geometry (0 off the boundary and at corners).
+  /// Distance from vertex v at `p` to its input geometry (0 off the boundary
+  /// and at corners). Not thread-safe (the walk updates v's hint).
   double distance_to_input(std::uint32_t v, const Vec3& p) const
   {
     const K::Point_3 q(p[0], p[1], p[2]);
-    if(class_[v] == SURFACE) return std::sqrt(patch_trees_[home_[v]]->squared_distance(q));
-    if(class_[v] == CURVE) return std::sqrt(curve_trees_[home_[v]]->squared_distance(q));
+    if(class_[v] == SURFACE)
+    {
+      // With the local walk, the distance to the nearby input (a local
+      // minimum: never below the true distance); otherwise the tree's.
+      Vec3 local, frame;
+      if(local_closest_point(v, p, local, frame)) return std::sqrt(squared_length(local - p));
+      return std::sqrt(patch_tree(home_[v]).squared_distance(q));
+    }
+    if(class_[v] == CURVE) return std::sqrt(curve_tree(home_[v]).squared_distance(q));
     return 0;
   }
 
@@ -504,6 +495,29 @@ public:
   }
 
 private:
+  // Built once, by whichever thread asks first; the first query builds the
+  // tree's search structure, so it is made before the tree is shared.
+  const Triangle_tree& patch_tree(std::size_t p) const
+  {
+    std::call_once(patch_tree_built_[p], [&] {
+      auto tree = std::make_unique<Triangle_tree>(patch_triangles_[p].begin(), patch_triangles_[p].end());
+      tree->accelerate_distance_queries();
+      tree->closest_point(patch_triangles_[p].front().vertex(0));
+      patch_trees_[p] = std::move(tree);
+    });
+    return *patch_trees_[p];
+  }
+  const Segment_tree& curve_tree(std::size_t c) const
+  {
+    std::call_once(curve_tree_built_[c], [&] {
+      auto tree = std::make_unique<Segment_tree>(curve_segments_[c].begin(), curve_segments_[c].end());
+      tree->accelerate_distance_queries();
+      tree->closest_point(curve_segments_[c].front().source());
+      curve_trees_[c] = std::move(tree);
+    });
+    return *curve_trees_[c];
+  }
+
   // Vertices move by small steps, so the closest input point is near the
   // face v was last projected onto: walk from that face to the closest of
   // the faces of its patch that share a vertex with it, until it stays (a
@@ -717,8 +731,9 @@ private:
   std::vector<Triangles> patch_triangles_;
   std::vector<std::vector<Vec3>> patch_normals_;
   std::vector<Segments> curve_segments_;
-  std::vector<std::unique_ptr<Triangle_tree>> patch_trees_;
-  std::vector<std::unique_ptr<Segment_tree>> curve_trees_;
+  mutable std::vector<std::unique_ptr<Triangle_tree>> patch_trees_; // each built on first use
+  mutable std::vector<std::unique_ptr<Segment_tree>> curve_trees_;
+  std::unique_ptr<std::once_flag[]> patch_tree_built_, curve_tree_built_;
 };
 
 // Counts the vertices of a run by how they moved (`Result` is

@@ -128,7 +128,7 @@ static void test_derivatives_against_finite_differences()
 static void test_powered_derivatives_against_finite_differences()
 {
   const double exponents[] = {1.0, 2.0, 3.5};
-  double worst_gradient = 0, worst_hessian = 0, worst_value = 0;
+  double worst_gradient = 0, worst_hessian = 0, worst_value = 0, worst_fused = 0;
   for(int trial = 0; trial < 1500; ++trial)
   {
     Vec3 x[4];
@@ -142,6 +142,17 @@ static void test_powered_derivatives_against_finite_differences()
     Vec3 g{0, 0, 0};
     Sym3 H{};
     Tetrahedron_element::add_powered_vertex_derivatives(x, k, mu, nu, p, Tetrahedron_element::shape_scale(x), g, H);
+    {
+      // The fused tetrahedron version against the generic chain rule on the element's own derivatives.
+      Vec3 g_generic{0, 0, 0};
+      Sym3 H_generic{};
+      Powered_energy<Tetrahedron_element>::add_powered_vertex_derivatives(x, k, mu, nu, p, Tetrahedron_element::shape_scale(x),
+                                                                         g_generic, H_generic);
+      double dg = 0, ng = 0, dh = 0, nh = 0;
+      for(int c = 0; c < 3; ++c) { dg += (g[c] - g_generic[c]) * (g[c] - g_generic[c]); ng += g[c] * g[c]; }
+      for(int c = 0; c < 6; ++c) { dh += (H[c] - H_generic[c]) * (H[c] - H_generic[c]); nh += H[c] * H[c]; }
+      worst_fused = (std::max)(worst_fused, (std::max)(std::sqrt(dg / ng), std::sqrt(dh / nh)));
+    }
     const double h = 1e-5 * std::cbrt(Tetrahedron_element::signed_measure(x));
     Vec3 fd_g;
     double fd_h[3][3];
@@ -169,6 +180,7 @@ static void test_powered_derivatives_against_finite_differences()
     worst_hessian = (std::max)(worst_hessian, std::sqrt(err / norm));
   }
   CHECK_MSG(worst_value < 1e-12, "powered energy off by %.3g", worst_value);
+  CHECK_MSG(worst_fused < 1e-11, "fused tetrahedron derivatives differ from the generic ones by %.3g", worst_fused);
   CHECK_MSG(worst_gradient < 1e-5, "worst relative powered gradient error %.3g", worst_gradient);
   CHECK_MSG(worst_hessian < 1e-5, "worst relative powered Hessian error %.3g", worst_hessian);
 }

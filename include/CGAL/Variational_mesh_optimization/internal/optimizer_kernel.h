@@ -619,6 +619,8 @@ private:
       if(!is_movable(e)) return;
       Vec3 p[L];
       gather(e, p);
+      // Most elements pass the division-free test; only the others need their angles.
+      if(!Element::violates_angle_bounds(p, cos_threshold, -2.0)) return;
       double c_min, c_max;
       Element::angle_cosine_extremes(p, c_min, c_max);
       if(c_min > cos_threshold) element_scratch_[e] = float(c_min);
@@ -637,13 +639,17 @@ private:
         for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
           for(std::uint32_t w : elements_[incidence_[i] / K]) blocked[w] = 1;
       }
-    parallel_for_each_index(chosen.size(), [&](std::size_t i) { polish_vertex(chosen[i]); });
+    // A vertex's polish costs hundreds of element evaluations: small grains.
+    parallel_for_each_index(chosen.size(), [&](std::size_t i) { polish_vertex(chosen[i]); }, 4);
   }
 
   // Worst angles of the star of v (as cosines), with v at position y; false
   // if an element of the star is not valid there (or, with `guard`, breaks
-  // the worst-element guard).
-  bool star_quality(std::uint32_t v, const Vec3& y, double& c_min, double& c_max, bool guard = false) const
+  // the worst-element guard), or as soon as one has a smallest angle no
+  // better than `must_beat_min` or a largest angle worse than
+  // `must_keep_max` (cosines): most trial positions fail early.
+  bool star_quality(std::uint32_t v, const Vec3& y, double& c_min, double& c_max, bool guard = false,
+                    double must_beat_min = 2, double must_keep_max = -2) const
   {
     c_min = -1;
     c_max = 1;
@@ -659,6 +665,7 @@ private:
       if(guard && violates_guard(e, p)) return false;
       double a, b;
       Element::angle_cosine_extremes(p, a, b);
+      if(!(a < must_beat_min) || b < must_keep_max) return false;
       c_min = (std::max)(c_min, a);
       c_max = (std::min)(c_max, b);
     }
@@ -693,7 +700,8 @@ private:
         if(on_geometry) y = boundary_->project(v, y, frame);
         double a, b;
         // Better smallest angle, and a largest angle no worse than the star's.
-        if(y != x_[v] && star_quality(v, y, a, b, true) && a < c_min && b >= (std::min)(c_max, worst_.cos_max_angle))
+        const double keep_max = (std::min)(c_max, worst_.cos_max_angle);
+        if(y != x_[v] && star_quality(v, y, a, b, true, c_min, keep_max))
         {
           x_[v] = y;
           if(on_geometry)

@@ -19,15 +19,17 @@ namespace internal {
 
 constexpr std::size_t parallel_grain = 2048;
 
+// `grain`: indices per task; smaller for expensive bodies on short ranges.
 template <class Body>
-void parallel_for_each_index(std::size_t n, const Body& body)
+void parallel_for_each_index(std::size_t n, const Body& body, std::size_t grain = parallel_grain)
 {
 #ifdef CGAL_LINKED_WITH_TBB
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, parallel_grain),
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       for(std::size_t i = r.begin(); i != r.end(); ++i) body(i);
                     });
 #else
+  (void)grain;
   for(std::size_t i = 0; i < n; ++i) body(i);
 #endif
 }

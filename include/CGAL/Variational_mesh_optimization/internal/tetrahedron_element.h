@@ -140,6 +140,66 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
     return add_vertex_derivatives(x, k, mu, nu, shape_scale(x), g, H);
   }
 
+  // The kernel's hot path: the gradient and Hessian of the powered energy
+  // f = (e / c)^p (Powered_energy) with respect to local vertex k, in one
+  // pass. e depends on x_k only through S and V, with grad S = -2 s
+  // (s = l1 + l2 + l3), hess S = 6 I, grad V = n0, hess V = 0, so
+  //   grad f = w (e_S grad S + e_V n0),
+  //   hess f = w (6 e_S I - 2 e_SV (s n0^T + n0 s^T) + e_VV n0 n0^T) + w2 grad e grad e^T,
+  // with w = p r^(p-1) / c, w2 = p (p-1) r^(p-2) / c^2: every term lies in
+  // span{I, s s^T, s n0^T + n0 s^T, n0 n0^T}. Same values as the generic
+  // Powered_energy version (which the tests also check), about half the work.
+  static void add_powered_vertex_derivatives(const Vec3* x, int k, double mu, double nu, double p, double inv_V23,
+                                             Vec3& g, Sym3& H)
+  {
+    const int* r = relabel(k);
+    const Vec3& x0 = x[r[0]];
+    const Vec3 l1 = x[r[1]] - x0, l2 = x[r[2]] - x0, l3 = x[r[3]] - x0;
+    const Vec3 n0 = cross(l3 - l1, l2 - l1);
+    const Vec3 s = l1 + l2 + l3;
+    const double V = det(l1, l2, l3), inv_V = 1.0 / V;
+    // Sum of the squared edges: sum |l_i|^2 + sum_{i<j} |l_i - l_j|^2 = 4 sum |l_i|^2 - |s|^2.
+    const double S = 4 * (squared_length(l1) + squared_length(l2) + squared_length(l3)) - squared_length(s);
+    double e = 0, e_S = 0, e_V = 0, e_SV = 0, e_VV = 0;
+    if(mu > 0)
+    {
+      const double E = S * inv_V23;
+      e += mu * E;
+      e_S = mu * inv_V23;
+      e_V = -mu * (2.0 / 3.0) * E * inv_V;
+      e_SV = -mu * (2.0 / 3.0) * inv_V23 * inv_V;
+      e_VV = mu * (10.0 / 9.0) * E * inv_V * inv_V;
+    }
+    if(mu < 1)
+    {
+      const double w = 1 - mu;
+      e += w * (V / nu + nu * inv_V);
+      e_V += w * (1.0 / nu - nu * inv_V * inv_V);
+      e_VV += w * 2.0 * nu * inv_V * inv_V * inv_V;
+    }
+    const double inv_c = 1.0 / ideal_energy(mu);
+    double w, w2;
+    if(p == 2) { w = 2 * e * inv_c * inv_c; w2 = 2 * inv_c * inv_c; } // the default exponent
+    else
+    {
+      const double ratio = e * inv_c;
+      w = p * power(ratio, p - 1) * inv_c;
+      w2 = p == 1 ? 0.0 : p * (p - 1) * power(ratio, p - 2) * inv_c * inv_c;
+    }
+    const double a = -2 * e_S, b = e_V; // grad e = a s + b n0
+    g += (w * a) * s + (w * b) * n0;
+    const double alpha = 6 * w * e_S;
+    const double A = w2 * a * a, B = -2 * w * e_SV + w2 * a * b, C = w * e_VV + w2 * b * b;
+    // H += alpha I + A s s^T + B (s n0^T + n0 s^T) + C n0 n0^T, as (A s + B n0) s^T + (B s + C n0) n0^T.
+    const Vec3 u = A * s + B * n0, v = B * s + C * n0;
+    H[0] += alpha + u[0] * s[0] + v[0] * n0[0];
+    H[1] += alpha + u[1] * s[1] + v[1] * n0[1];
+    H[2] += alpha + u[2] * s[2] + v[2] * n0[2];
+    H[3] += u[0] * s[1] + v[0] * n0[1];
+    H[4] += u[0] * s[2] + v[0] * n0[2];
+    H[5] += u[1] * s[2] + v[1] * n0[2];
+  }
+
   // The energy of the ideal element for weight mu: mu * 6 * 2^(1/3) + (1 - mu) * 2.
   static double ideal_energy(double mu) { return mu * ideal_shape_energy() + (1 - mu) * 2.0; }
 
@@ -185,32 +245,36 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
   // Inward face normals: N_k = grad_{x_k} V, the normal of the face opposite x_k.
   static void face_normals(const Vec3* x, Vec3* N)
   {
-    for(int k = 0; k < 4; ++k)
-    {
-      const int* p = relabel(k);
-      N[k] = cross(x[p[3]] - x[p[1]], x[p[2]] - x[p[1]]);
-    }
+    // With e_i = x_i - x0: N1 = e2 x e3, N2 = e3 x e1, N3 = e1 x e2, and the
+    // four sum to zero (V does not change under translation).
+    const Vec3 e1 = x[1] - x[0], e2 = x[2] - x[0], e3 = x[3] - x[0];
+    N[1] = cross(e2, e3);
+    N[2] = cross(e3, e1);
+    N[3] = cross(e1, e2);
+    N[0] = Vec3{-(N[1][0] + N[2][0] + N[3][0]), -(N[1][1] + N[2][1] + N[3][1]), -(N[1][2] + N[2][2] + N[3][2])};
   }
 
   // Cosines of the smallest and largest dihedral angles: the smallest angle
   // has the largest cosine. The extremes are taken on c |c| = a |a| / m
-  // (a = -N_i.N_j, m = |N_i|^2 |N_j|^2), which is monotone in c, so only the
-  // two winners need a square root.
+  // (a = -N_i.N_j, m = |N_i|^2 |N_j|^2), which is monotone in c, and
+  // compared as fractions (m > 0), so only the two winners need a division
+  // and a square root. This runs on every element in every iteration.
   static void angle_cosine_extremes(const Vec3* x, double& cos_of_min_angle, double& cos_of_max_angle)
   {
     Vec3 N[4];
     face_normals(x, N);
     double nn[4];
     for(int k = 0; k < 4; ++k) nn[k] = squared_length(N[k]);
-    double hi = -1, lo = 1;
+    double hi_num = -1, hi_den = 1, lo_num = 1, lo_den = 1;
     for(int i = 0; i < 4; ++i)
       for(int j = i + 1; j < 4; ++j)
       {
         const double a = -dot(N[i], N[j]);
-        const double t = a * std::abs(a) / (nn[i] * nn[j]);
-        hi = (std::max)(hi, t);
-        lo = (std::min)(lo, t);
+        const double num = a * std::abs(a), den = nn[i] * nn[j];
+        if(num * hi_den > hi_num * den) { hi_num = num; hi_den = den; }
+        if(num * lo_den < lo_num * den) { lo_num = num; lo_den = den; }
       }
+    const double hi = hi_num / hi_den, lo = lo_num / lo_den;
     cos_of_min_angle = hi >= 0 ? std::sqrt(hi) : -std::sqrt(-hi);
     cos_of_max_angle = lo >= 0 ? std::sqrt(lo) : -std::sqrt(-lo);
   }

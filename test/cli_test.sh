@@ -211,6 +211,8 @@ PY
   printf 'OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' > open.off
   expect_fail "open surface" 1 "open.off: the surface is not closed" "$vmo" mesh open.off -o o.mesh
   expect_fail "missing surface" 1 "none.off: cannot read a surface mesh" "$vmo" mesh none.off -o o.mesh
+  printf 'OFF\n3 1 0\n0 0 0\n1 0\n' > cut-closed.off
+  expect_fail "truncated surface to mesh" 1 "cut-closed.off:4: cannot read a surface mesh: vertex 1 has 2 numbers" "$vmo" mesh cut-closed.off -o o.mesh
 fi
 
 # ---- triangle surfaces
@@ -295,10 +297,19 @@ for j in range(n + 1):
         else: moved = moved or p != q
 assert moved
 PY
-expect_fail "quad face" 1 "quad.off: face 0 has 4 vertices" "$vmo" optimize quad.off -o o.off
+expect_fail "quad face" 1 "quad.off:7: face 0 has 4 vertices" "$vmo" optimize quad.off -o o.off
 expect_fail "non-manifold surface" 1 "is shared by 3 triangles" "$vmo" optimize fin.off -o o.off
 printf 'OFF\n3 1 0\n0 0 0\n1 0\n' > cut.off
-expect_fail "truncated OFF" 1 "cut.off: cannot read it as off" "$vmo" optimize cut.off -o o.off
+expect_fail "truncated OFF" 1 "cut.off:4: vertex 1 has 2 numbers" "$vmo" optimize cut.off -o o.off
+# Text surfaces: the line of the problem (a strict scan of our own; CGAL's readers only fail).
+printf 'OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n' > index.off
+expect_fail "OFF index out of range" 1 "index.off:6: face 0 refers to vertex 7 but there are 3 vertices" "$vmo" optimize index.off -o o.off
+printf 'OFF\n# two faces announced\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' > short.off
+expect_fail "OFF with a face missing" 1 "short.off:7: the file ends after 1 of 2 faces" "$vmo" optimize short.off -o o.off
+printf 'OFF\n3 1 0\n0 0 0\n1 zero 0\n0 1 0\n3 0 1 2\n' > word.off
+expect_fail "OFF coordinate not a number" 1 "word.off:4: vertex 1: 'zero' is not a number" "$vmo" optimize word.off -o o.off
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n' > index.obj
+expect_fail "OBJ index out of range" 1 "index.obj:4: face 0" "$vmo" optimize index.obj -o o.obj
 expect_fail "missing OFF" 1 "none.off: cannot open" "$vmo" optimize none.off -o o.off
 expect_fail "surface output overwrites input" 2 "would overwrite the input" "$vmo" optimize grid.off -o grid.off
 [ -e o.off ] && bad "a failed surface run left o.off" || ok

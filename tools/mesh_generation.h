@@ -40,6 +40,9 @@
 #include <map>
 #include <string>
 #include <vector>
+#include <cctype>
+
+#include "surface_file_lines.h"
 
 namespace vmo_tools {
 
@@ -81,7 +84,15 @@ inline Surface read_closed_surface(const std::string& file, bool close_holes = f
 {
   Surface sm;
   if(!read_surface(file, sm) || sm.is_empty())
+  {
+    // The text formats get the line of the first problem.
+    std::string ext = file.substr(file.find_last_of('.') == std::string::npos ? file.size() : file.find_last_of('.') + 1);
+    for(char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    const Surface_text_lines lines = scan_surface_text(file, ext);
+    if(lines.problem_line > 0)
+      throw File_error(file + ":" + std::to_string(lines.problem_line) + ": cannot read a surface mesh: " + lines.problem);
     throw File_error(file + ": cannot read a surface mesh (OFF, OBJ, PLY, STL; missing, malformed or empty file)");
+  }
   if(!CGAL::is_triangle_mesh(sm)) throw File_error(file + ": the surface has faces that are not triangles");
   if(close_holes) fill_holes(sm);
   if(!CGAL::is_closed(sm))

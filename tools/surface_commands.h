@@ -9,6 +9,8 @@
 #include <CGAL/Variational_mesh_optimization/optimize_triangle_mesh.h>
 #include <CGAL/Variational_mesh_optimization/triangle_mesh_quality.h>
 
+#include "surface_file_lines.h"
+
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -66,24 +68,39 @@ inline Surface_input read_surface_input(const std::string& file)
     std::ifstream probe(file);
     if(!probe) throw File_error(file + ": cannot open the file");
   }
+  // The message for a problem found after reading: for the text formats,
+  // the strict scan's own finding (in the file's terms: OBJ counts from 1)
+  // with its line, else ours with the line of the record (the scan is done
+  // only when something is wrong).
+  auto located = [&](bool is_face, std::size_t index, const std::string& what) {
+    const Surface_text_lines lines = scan_surface_text(file, lower_extension(file));
+    if(lines.problem_line > 0) return File_error(file + ":" + std::to_string(lines.problem_line) + ": " + lines.problem);
+    const std::vector<int>& at = is_face ? lines.face_lines : lines.vertex_lines;
+    return File_error((index < at.size() ? file + ":" + std::to_string(at[index]) + ": " : file + ": ") + what);
+  };
   if(!CGAL::IO::read_polygon_soup(file, points, polygons, CGAL::parameters::verbose(false)))
+  {
+    const Surface_text_lines lines = scan_surface_text(file, lower_extension(file));
+    if(lines.problem_line > 0) throw File_error(file + ":" + std::to_string(lines.problem_line) + ": " + lines.problem);
     throw File_error(file + ": cannot read it as " + lower_extension(file) + " (malformed, truncated or empty)");
+  }
   if(polygons.empty()) throw File_error(file + ": the file holds no faces");
   for(const auto& p : points)
   {
     if(!std::isfinite(p.x()) || !std::isfinite(p.y()) || !std::isfinite(p.z()))
-      throw File_error(file + ": vertex " + std::to_string(in.points.size()) + " has a coordinate that is not finite");
+      throw located(false, in.points.size(), "vertex " + std::to_string(in.points.size()) +
+                                                  " has a coordinate that is not finite");
     in.points.push_back({p.x(), p.y(), p.z()});
   }
   for(std::size_t f = 0; f < polygons.size(); ++f)
   {
     if(polygons[f].size() != 3)
-      throw File_error(file + ": face " + std::to_string(f) + " has " + std::to_string(polygons[f].size()) +
-                       " vertices; only triangle meshes can be optimized");
+      throw located(true, f, "face " + std::to_string(f) + " has " + std::to_string(polygons[f].size()) +
+                               " vertices; only triangle meshes can be optimized");
     for(std::size_t v : polygons[f])
       if(v >= points.size())
-        throw File_error(file + ": face " + std::to_string(f) + " refers to vertex " + std::to_string(v) + " but there are " +
-                         std::to_string(points.size()) + " vertices");
+        throw located(true, f, "face " + std::to_string(f) + " refers to vertex " + std::to_string(v) +
+                                 " but there are " + std::to_string(points.size()) + " vertices");
     in.triangles.push_back({polygons[f][0], polygons[f][1], polygons[f][2]});
   }
   return in;

@@ -18,7 +18,21 @@ namespace internal {
 template <class E>
 struct Powered_energy
 {
-  static double power(double x, double p) { return p == 0 ? 1.0 : p == 1 ? x : p == 2 ? x * x : std::pow(x, p); }
+  // x^p; small whole exponents (polishing uses 8) by repeated squaring, not std::pow.
+  static double power(double x, double p)
+  {
+    if(p == 0) return 1.0;
+    if(p == 1) return x;
+    if(p == 2) return x * x;
+    if(p > 0 && p <= 16 && p == double(int(p)))
+    {
+      double result = 1, square = x;
+      for(int n = int(p); n > 0; n >>= 1, square *= square)
+        if(n & 1) result *= square;
+      return result;
+    }
+    return std::pow(x, p);
+  }
 
   // f = (energy / ideal_energy)^p. With p = 1 it is the paper's energy up to
   // a constant factor (1 for an ideal element); p > 1 weighs bad elements

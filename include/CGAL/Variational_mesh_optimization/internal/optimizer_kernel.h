@@ -268,7 +268,18 @@ private:
   bool violates_guard(std::size_t e, const Vec3* q) const
   {
     if(!opt_.worst_element_guard || e >= n_energy_) return false;
-    double c_min = worst_.guard_cos_min_angle, c_max = worst_.guard_cos_max_angle;
+    double c_min, c_max;
+    guard_bounds(e, c_min, c_max);
+    return Element::violates_angle_bounds(q, c_min, c_max);
+  }
+  // The guard's bounds for element e, as cosines (no bound: -2 and 2).
+  void guard_bounds(std::size_t e, double& c_min, double& c_max) const
+  {
+    c_min = 2;
+    c_max = -2;
+    if(!opt_.worst_element_guard || e >= n_energy_) return;
+    c_min = worst_.guard_cos_min_angle;
+    c_max = worst_.guard_cos_max_angle;
     if(!is_cap_.empty() && is_cap_[e])
     {
       const std::size_t i = std::size_t(std::lower_bound(boundary_->caps.begin(), boundary_->caps.end(), std::uint32_t(e)) -
@@ -276,7 +287,6 @@ private:
       c_min = (std::max)(c_min, cap_cos_[2 * i]);
       c_max = (std::min)(c_max, cap_cos_[2 * i + 1]);
     }
-    return Element::violates_angle_bounds(q, c_min, c_max);
   }
 
   bool is_movable(std::size_t e) const
@@ -662,10 +672,16 @@ private:
       const double measure = Element::signed_measure(p);
       if(!(measure > 0) || (Element::needs_exact_check(p, measure) && !Element::is_positive_exact(p))) return false;
       if(e >= n_energy_) continue;
-      if(guard && violates_guard(e, p)) return false;
       double a, b;
       Element::angle_cosine_extremes(p, a, b);
       if(!(a < must_beat_min) || b < must_keep_max) return false;
+      if(guard)
+      {
+        // The guard on the angles just computed (violates_guard would compute them again).
+        double bound_min, bound_max;
+        guard_bounds(e, bound_min, bound_max);
+        if(a > bound_min || b < bound_max) return false;
+      }
       c_min = (std::max)(c_min, a);
       c_max = (std::min)(c_max, b);
     }

@@ -157,7 +157,8 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
     const Vec3 l1 = x[r[1]] - x0, l2 = x[r[2]] - x0, l3 = x[r[3]] - x0;
     const Vec3 n0 = cross(l3 - l1, l2 - l1);
     const Vec3 s = l1 + l2 + l3;
-    const double V = det(l1, l2, l3), inv_V = 1.0 / V;
+    // V is linear in x0 with gradient n0 and vanishes on the opposite face: V = n0 . (x0 - x1).
+    const double V = -dot(n0, l1), inv_V = 1.0 / V;
     // Sum of the squared edges: sum |l_i|^2 + sum_{i<j} |l_i - l_j|^2 = 4 sum |l_i|^2 - |s|^2.
     const double S = 4 * (squared_length(l1) + squared_length(l2) + squared_length(l3)) - squared_length(s);
     double e = 0, e_S = 0, e_V = 0, e_SV = 0, e_VV = 0;

@@ -606,6 +606,16 @@ static void test_sliding_boundary_on_a_cube()
   const auto q_slide = VMO::tetrahedral_mesh_quality(m.points, m.tets);
   CHECK_MSG(q_slide.min_dihedral_angle > q_fixed.min_dihedral_angle, "min dihedral: fixed %.2f, sliding %.2f",
             q_fixed.min_dihedral_angle, q_slide.min_dihedral_angle);
+  // Polishing (Newton steps, compass search where they fail) raises the
+  // smallest angle; the largest, here far from its 165 degree threshold, may
+  // differ a little (another trajectory).
+  Lattice plain{start, m.tets};
+  VMO::optimize_tetrahedral_mesh(plain.points, plain.tets,
+                                 VMO::parameters::fixed_boundary(false).polish_worst_elements(false).number_of_iterations(10));
+  const auto q_plain = VMO::tetrahedral_mesh_quality(plain.points, plain.tets);
+  CHECK_MSG(q_slide.min_dihedral_angle > q_plain.min_dihedral_angle && q_slide.max_dihedral_angle < q_plain.max_dihedral_angle + 3,
+            "without polishing %.2f / %.2f, with %.2f / %.2f", q_plain.min_dihedral_angle, q_plain.max_dihedral_angle,
+            q_slide.min_dihedral_angle, q_slide.max_dihedral_angle);
 }
 
 // The 3x3 symmetric eigen-solver behind the normal tensor: A v = lambda v,

@@ -128,7 +128,8 @@ Optimization_result optimize_triangle_mesh(PointRange& points, const TriangleRan
   using CGAL::parameters::choose_parameter;
   using CGAL::parameters::get_parameter;
   using CGAL::parameters::get_parameter_reference;
-  const internal::Kernel_options options = internal::kernel_options_from(np);
+  internal::Kernel_options options = internal::kernel_options_from(np);
+  options.polish_search = false; // see Kernel_options: it costs surfaces Hausdorff distance
 
   const std::size_t n = points.size();
   std::vector<Vec3> x(n);

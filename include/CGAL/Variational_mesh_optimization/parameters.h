@@ -96,9 +96,9 @@ struct Package_parameters : CGAL::Named_function_parameters<T, Tag, Base>
 // energy_exponent: p >= 1; each element contributes (e / e_ideal)^p (default 2; 1 is the paper's sum).
 // fixed_boundary: keep every boundary vertex in place (default true); false lets
 //   boundary vertices away from sharp features slide on the input boundary.
-// polish_worst_elements: after each concurrent move, free vertices of the
-//   elements under 15 degrees (or within 3 of the worst one) take local steps that must raise the worst angle
-//   of their star (default true).
+// polish_worst_elements: after each concurrent move, movable vertices of the
+//   elements under 15 or over 165 degrees (or within 3 of the worst one) take
+//   local steps that must improve that worst angle of their star (default true).
 // feature_angle: degrees; adjacent boundary faces whose normals turn by more
 //   than this meet at a feature edge (default 60, like CGAL's detect_features).
 // boundary_triangles (arrays): a range of {v0, v1, v2, patch}: triangles of the

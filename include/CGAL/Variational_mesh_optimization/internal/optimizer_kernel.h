@@ -102,13 +102,21 @@ struct Kernel_options
   // of CGAL's hand and elephant, 0.7 leaves about a third as many tetrahedra
   // under 10 degrees after 10 iterations as full steps do.
   double relaxation = 0.7;
-  // Newton steps on a steep local energy for the free vertices of the
-  // elements under 15 degrees, after each concurrent move (see
-  // polish_worst_elements). On raw Mesh_3 meshes of CGAL's hand, elephant and
-  // dragon (~100K tets, fixed boundary, 10 iterations) it raised the worst
-  // dihedral of the movable tetrahedra from 5.19 / 2.99 / 3.99 to
-  // 6.82 / 3.34 / 4.29 degrees.
+  // Local steps for the movable vertices of the elements under 15 or over
+  // 165 degrees, after each concurrent move (see polish_worst_elements).
+  // Before the compass search and the large-angle targets were added, on raw
+  // Mesh_3 meshes of CGAL's hand, elephant and dragon (~100K tets, fixed
+  // boundary, 10 iterations) it raised the worst dihedral of the movable
+  // tetrahedra from 5.19 / 2.99 / 3.99 to 6.82 / 3.34 / 4.29 degrees.
   bool polish_worst = true;
+  // Polishing also targets large angles, retries each vertex of a stuck
+  // target and falls back to a compass search where Newton's step fails.
+  // Tetrahedral fronts use it (Table 1: TetGen hand / dragon 100K with the
+  // surface sliding, 7.62 / 165.70 -> 10.91 / 164.11 and 8.34 / 165.66 ->
+  // 9.92 / 156.06 degrees); the surface front does not (on CGAL's hand.off
+  // its larger moves raised the Hausdorff distance to the input from
+  // 6.02e-3 to 6.20e-3, past CGAL's angle smoothing).
+  bool polish_search = true;
   Direction_rule direction = Direction_rule::NEWTON;
   std::function<bool(const Iteration_report&)> callback; // return false to stop
   // Ideal sizes of the isometric energy: by default the mean size around each
@@ -210,7 +218,7 @@ public:
       control_steps();
       if(boundary_) project_boundary_moves();
       const std::size_t moved = apply_moves();
-      if(opt_.polish_worst && opt_.direction == Direction_rule::NEWTON) polish_worst_elements();
+      if(opt_.polish_worst && opt_.direction == Direction_rule::NEWTON) polish_worst_elements(it);
       compute_vertex_sizes();
       report = measure(it);
       report.moved_vertices = moved;
@@ -611,46 +619,112 @@ private:
   }
 
   // The sum of element energies trades a few bad elements for many good ones.
-  // After each concurrent move, the free vertices of the worst elements take
-  // a few Newton steps on a steep local energy (exponent 8, close to the
-  // worst element of their star), accepted only when the worst angle of the
-  // star gets better. The chosen vertices share no element, so they move in
-  // parallel and the result does not depend on the thread count.
-  void polish_worst_elements()
+  // After each concurrent move, the movable vertices of the worst elements
+  // take a few Newton steps on a steep local energy (exponent 8, close to the
+  // worst element of their star), or compass-search steps where Newton's
+  // fail, accepted only when the star gets better: its smallest angle for
+  // the vertices of elements with a small angle, its largest angle for those
+  // of elements with a large one. The chosen vertices share no element, so
+  // they move in parallel and the result does not depend on the thread count.
+  void polish_worst_elements(int iteration)
   {
-    // Elements under 15 degrees, or within 3 degrees of the worst one when
-    // the whole mesh is better than that (surfaces often are).
-    const double worst = std::acos((std::min)(1.0, (std::max)(-1.0, worst_.cos_min_angle)));
-    const double threshold = (std::max)(15.0 * 3.14159265358979323846 / 180.0, worst + 3.0 * 3.14159265358979323846 / 180.0);
-    const double cos_threshold = std::cos(threshold);
-    // The scratch floats are free here: mark the elements under the threshold.
+    const double pi = 3.14159265358979323846, degree = pi / 180;
+    // Elements under 15 degrees or over 165, or within 3 degrees of the
+    // worst one when the whole mesh is better than that (surfaces often are).
+    const double worst_min = std::acos((std::min)(1.0, (std::max)(-1.0, worst_.cos_min_angle)));
+    const double worst_max = std::acos((std::min)(1.0, (std::max)(-1.0, worst_.cos_max_angle)));
+    const double cos_low = std::cos((std::max)(15.0 * degree, worst_min + 3.0 * degree));
+    const double cos_high = std::cos((std::min)(165.0 * degree, worst_max - 3.0 * degree));
+    // The scratch floats are free here: 1 marks a small angle, 2 a large one,
+    // 3 both. The division-free test passes most elements.
     parallel_for_each_index(n_energy_, [&](std::size_t e) {
-      element_scratch_[e] = -2.0f;
+      element_scratch_[e] = 0.0f;
       if(!is_movable(e)) return;
       Vec3 p[L];
       gather(e, p);
-      // Most elements pass the division-free test; only the others need their angles.
-      if(!Element::violates_angle_bounds(p, cos_threshold, -2.0)) return;
+      if(!Element::violates_angle_bounds(p, cos_low, cos_high)) return;
       double c_min, c_max;
       Element::angle_cosine_extremes(p, c_min, c_max);
-      if(c_min > cos_threshold) element_scratch_[e] = float(c_min);
+      element_scratch_[e] = float((c_min > cos_low ? 1 : 0) + (c_max < cos_high ? 2 : 0));
     });
-    std::vector<std::pair<double, std::uint32_t>> bad; // (cos of min angle, element), worst first
+    // (cosine, element), worst first: small angles, then large ones.
+    std::vector<std::pair<double, std::uint32_t>> small, large;
     for(std::size_t e = 0; e < n_energy_; ++e)
-      if(element_scratch_[e] > -1.5f) bad.push_back({element_scratch_[e], std::uint32_t(e)});
-    std::sort(bad.begin(), bad.end(), [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
-    std::vector<std::uint8_t> blocked(x_.size(), 0);
-    std::vector<std::uint32_t> chosen;
-    for(const auto& [c, e] : bad)
-      for(std::uint32_t v : elements_[e])
+    {
+      const int mark = int(element_scratch_[e]);
+      if(mark == 0) continue;
+      Vec3 p[L];
+      gather(e, p);
+      double c_min, c_max;
+      Element::angle_cosine_extremes(p, c_min, c_max);
+      // Keys in float precision, as the scratch held them before (ties then
+      // fall to the element order).
+      if(mark & 1) small.push_back({-double(float(c_min)), std::uint32_t(e)});
+      if(mark & 2) large.push_back({double(float(c_max)), std::uint32_t(e)});
+    }
+    auto by_badness = [](const auto& a, const auto& b) { return a.first < b.first || (a.first == b.first && a.second < b.second); };
+    std::sort(small.begin(), small.end(), by_badness);
+    std::sort(large.begin(), large.end(), by_badness);
+    // Small angles come first on odd iterations, large ones on even.
+    std::vector<std::pair<std::uint32_t, bool>> targets; // (element, polish its largest angle)
+    for(int pass = 0; pass < 2; ++pass)
+    {
+      const bool largest = opt_.polish_search && (pass == 0) == (iteration % 2 == 0);
+      if(!opt_.polish_search && pass == 1) break;
+      for(const auto& entry : largest ? large : small) targets.push_back({entry.second, largest});
+    }
+    // Each round, every target not yet improved tries its first movable
+    // vertex not tried yet that shares no element with a vertex chosen
+    // before in the round (`tried` holds one bit per vertex of the target):
+    // a target's vertices cannot move together (they share it), and the
+    // first one is often one that cannot help.
+    std::vector<std::uint8_t> blocked(x_.size(), 0), improved(targets.size(), 0), tried(targets.size(), 0), success;
+    std::vector<std::uint32_t> chosen, owner;
+    for(int round = 0; round < (opt_.polish_search ? K : 1); ++round)
+    {
+      std::fill(blocked.begin(), blocked.end(), 0);
+      chosen.clear();
+      owner.clear();
+      for(std::size_t t = 0; t < targets.size(); ++t)
       {
-        if(motion_[v] == 0 || blocked[v]) continue;
-        chosen.push_back(v);
-        for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
-          for(std::uint32_t w : elements_[incidence_[i] / K]) blocked[w] = 1;
+        if(improved[t]) continue;
+        for(int k = 0; k < K; ++k)
+        {
+          const std::uint32_t v = elements_[targets[t].first][k];
+          if(motion_[v] == 0 || blocked[v] || (tried[t] >> k & 1)) continue;
+          tried[t] = std::uint8_t(tried[t] | 1 << k);
+          chosen.push_back(v);
+          owner.push_back(std::uint32_t(t));
+          for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
+            for(std::uint32_t w : elements_[incidence_[i] / K]) blocked[w] = 1;
+          break;
+        }
       }
-    // A vertex's polish costs hundreds of element evaluations: small grains.
-    parallel_for_each_index(chosen.size(), [&](std::size_t i) { polish_vertex(chosen[i]); }, 4);
+      if(chosen.empty()) break;
+      success.assign(chosen.size(), 0);
+      // A vertex's polish costs hundreds of element evaluations: small grains.
+      parallel_for_each_index(chosen.size(), [&](std::size_t i) {
+        success[i] = polish_vertex(chosen[i], targets[owner[i]].second);
+      }, 4);
+      for(std::size_t i = 0; i < chosen.size(); ++i)
+        if(success[i]) improved[owner[i]] = 1;
+    }
+  }
+
+  // Whether the star of v, with v at y, is better than its current worst
+  // angles (c_min, c_max), for the smallest angle or (`largest`) the largest:
+  // that angle strictly better, the other no worse than the star's or the
+  // mesh's worst, whichever is worse; every element valid and within the
+  // guard. On success, (c_min, c_max) become the star's new worst angles.
+  bool improves_star(std::uint32_t v, const Vec3& y, bool largest, double& c_min, double& c_max) const
+  {
+    double a, b;
+    const bool ok = largest ? star_quality(v, y, a, b, true, (std::max)(c_min, worst_.cos_min_angle), std::nextafter(c_max, 2.0))
+                            : star_quality(v, y, a, b, true, c_min, (std::min)(c_max, worst_.cos_max_angle));
+    if(!ok || (largest && !(b > c_max))) return false;
+    c_min = a;
+    c_max = b;
+    return true;
   }
 
   // Worst angles of the star of v (as cosines), with v at position y; false
@@ -688,10 +762,27 @@ private:
     return true;
   }
 
-  void polish_vertex(std::uint32_t v)
+  // True if v moved.
+  bool polish_vertex(std::uint32_t v, bool largest)
   {
     double c_min, c_max;
-    if(!star_quality(v, x_[v], c_min, c_max)) return;
+    if(!star_quality(v, x_[v], c_min, c_max)) return false;
+    const bool on_geometry = boundary_ && boundary_->on_geometry[v];
+    // Moves v to y (a boundary vertex goes back onto its geometry first) if
+    // that improves its star.
+    auto try_move = [&](Vec3 y) {
+      Vec3 frame = on_geometry ? boundary_->frames[v] : Vec3{0, 0, 0};
+      if(on_geometry) y = boundary_->project(v, y, frame);
+      if(y == x_[v] || !improves_star(v, y, largest, c_min, c_max)) return false;
+      x_[v] = y;
+      if(on_geometry)
+      {
+        boundary_->frames[v] = frame;
+        if(boundary_->accept) boundary_->accept(v);
+      }
+      return true;
+    };
+    bool newton_moved = false;
     for(int step = 0; step < 3; ++step)
     {
       Vec3 g{0, 0, 0};
@@ -706,33 +797,82 @@ private:
                                                 Element::shape_scale(p), g, H);
       }
       const Vec3 d = constrained_newton_step(v, g, H);
-      if(d[0] == 0 && d[1] == 0 && d[2] == 0) return;
-      const bool on_geometry = boundary_ && boundary_->on_geometry[v];
+      if(d[0] == 0 && d[1] == 0 && d[2] == 0) break;
       bool improved = false;
-      for(double t = 1; t > 1.0 / 64; t *= 0.5)
-      {
-        Vec3 y = x_[v] - t * d, frame = on_geometry ? boundary_->frames[v] : Vec3{0, 0, 0};
-        // Boundary vertices go back onto their geometry before the test.
-        if(on_geometry) y = boundary_->project(v, y, frame);
-        double a, b;
-        // Better smallest angle, and a largest angle no worse than the star's.
-        const double keep_max = (std::min)(c_max, worst_.cos_max_angle);
-        if(y != x_[v] && star_quality(v, y, a, b, true, c_min, keep_max))
-        {
-          x_[v] = y;
-          if(on_geometry)
-          {
-            boundary_->frames[v] = frame;
-            if(boundary_->accept) boundary_->accept(v);
-          }
-          c_min = a;
-          c_max = b;
-          improved = true;
-          break;
-        }
-      }
-      if(!improved) return;
+      for(double t = 1; t > 1.0 / 64 && !improved; t *= 0.5) improved = try_move(x_[v] - t * d);
+      if(!improved) break;
+      newton_moved = true;
     }
+    if(newton_moved || !opt_.polish_search) return newton_moved;
+    // Where Newton's direction makes the star worse at once (typically a cap
+    // whose two faces lie on the curved surface), a compass search in the
+    // vertex's motion space: fixed directions at half its mean edge
+    // length, the best improving one taken, the radius halved when none
+    // improves.
+    Vec3 directions[14];
+    int nd = 0;
+    if(motion_[v] == 3)
+    {
+      for(int c = 0; c < 3; ++c)
+        for(double sign : {-1.0, 1.0})
+        {
+          Vec3 u{0, 0, 0};
+          u[c] = sign;
+          directions[nd++] = u;
+        }
+      const double r = 1 / std::sqrt(3.0);
+      for(int k = 0; k < 8; ++k) directions[nd++] = Vec3{k & 1 ? r : -r, k & 2 ? r : -r, k & 4 ? r : -r};
+    }
+    else if(motion_[v] == 2)
+    {
+      Vec3 t1, t2;
+      tangent_basis(boundary_->frames[v], t1, t2);
+      const double r = std::sqrt(0.5);
+      const double c[8][2] = {{1, 0}, {r, r}, {0, 1}, {-r, r}, {-1, 0}, {-r, -r}, {0, -1}, {r, -r}};
+      for(const auto& w : c) directions[nd++] = w[0] * t1 + w[1] * t2;
+    }
+    else
+    {
+      directions[nd++] = boundary_->frames[v];
+      directions[nd++] = -1.0 * boundary_->frames[v];
+    }
+    double length = 0;
+    int count = 0;
+    for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
+      for(std::uint32_t w : elements_[incidence_[i] / K])
+        if(w != v)
+        {
+          length += std::sqrt(squared_length(x_[w] - x_[v]));
+          ++count;
+        }
+    if(count == 0) return false;
+    bool moved = false;
+    double radius = 0.5 * length / count;
+    const double smallest = radius / 32;
+    for(int round = 0; round < 16 && radius >= smallest; ++round)
+    {
+      // Each trial must beat the best one so far (improves_star tightens c_min, c_max).
+      const Vec3 from = x_[v];
+      const Vec3 from_frame = on_geometry ? boundary_->frames[v] : Vec3{0, 0, 0};
+      Vec3 best = from, best_frame = from_frame;
+      for(int k = 0; k < nd; ++k)
+      {
+        Vec3 y = from + radius * directions[k], frame = from_frame;
+        if(on_geometry) y = boundary_->project(v, y, frame);
+        if(y == from || !improves_star(v, y, largest, c_min, c_max)) continue;
+        best = y;
+        best_frame = frame;
+      }
+      if(best == from) { radius *= 0.5; continue; }
+      moved = true;
+      x_[v] = best;
+      if(on_geometry)
+      {
+        boundary_->frames[v] = best_frame;
+        if(boundary_->accept) boundary_->accept(v);
+      }
+    }
+    return moved;
   }
 
   std::size_t apply_moves()

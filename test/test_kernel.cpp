@@ -618,6 +618,26 @@ static void test_sliding_boundary_on_a_cube()
             q_slide.min_dihedral_angle, q_slide.max_dihedral_angle);
 }
 
+// The edge polishing moves as a whole: a sliver's diagonal, an edge at a
+// cap's apex, the edge opposite a triangle's obtuse angle.
+static void test_largest_angle_edge()
+{
+  auto edge_of = [](const Vec3* x, bool tetrahedron) {
+    int a = -1, b = -1;
+    if(tetrahedron) Tetrahedron_element::largest_angle_edge(x, a, b);
+    else Triangle_element::largest_angle_edge(x, a, b);
+    return std::make_pair((std::min)(a, b), (std::max)(a, b));
+  };
+  const Vec3 sliver[4] = {{0, 0, 0}, {1, 1, 0}, {1, 0, 0.1}, {0, 1, 0.1}};
+  const auto s = edge_of(sliver, true);
+  CHECK_MSG(s == std::make_pair(0, 1) || s == std::make_pair(2, 3), "sliver edge (%d, %d)", s.first, s.second);
+  const Vec3 cap[4] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.3, 0.3, 0.05}};
+  const auto c = edge_of(cap, true);
+  CHECK_MSG(c.second == 3, "cap edge (%d, %d)", c.first, c.second);
+  const Vec3 obtuse[4] = {{0, 0, 0}, {2, 0, 0}, {1, 0.2, 0}, {0, 0, 1}};
+  CHECK(edge_of(obtuse, false) == std::make_pair(0, 1));
+}
+
 // The 3x3 symmetric eigen-solver behind the normal tensor: A v = lambda v,
 // unit vectors, decreasing values.
 static void test_symmetric_eigen()
@@ -868,6 +888,19 @@ static void test_threads_do_not_change_the_result()
   }
   CHECK(a.points == b.points);
   CHECK(ra.history.back().energy == rb.history.back().energy);
+  // With the boundary sliding (projection, volume budget and the joint
+  // moves of an element's edge in the polishing).
+  Lattice c = jittered_lattice(10, 0.45), d = c;
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    VMO::optimize_tetrahedral_mesh(c.points, c.tets, VMO::parameters::fixed_boundary(false).number_of_iterations(5));
+  }
+  {
+    tbb::global_control two(tbb::global_control::max_allowed_parallelism, 2);
+    VMO::optimize_tetrahedral_mesh(d.points, d.tets, VMO::parameters::fixed_boundary(false).number_of_iterations(5));
+  }
+  CHECK(c.points == d.points);
+  CHECK(count_invalid(c) == 0);
 #else
   std::printf("TBB not linked: thread independence not tested\n");
 #endif
@@ -1080,6 +1113,7 @@ int main()
   test_lattice_optimization();
   test_laplacian_rule_keeps_validity();
   test_sliding_boundary_on_a_cube();
+  test_largest_angle_edge();
   test_symmetric_eigen();
   test_boundary_classes_on_a_cone();
   test_interface_between_subdomains();

@@ -210,6 +210,7 @@ public:
     if(!any_free) { result.code = ALL_VERTICES_FROZEN; return result; }
 
     result.code = MAX_ITERATION_NUMBER_REACHED;
+    int quiet_iterations = 0;
     for(int it = 1; it <= opt_.max_iterations; ++it)
     {
       if(opt_.time_limit > 0 && seconds() >= opt_.time_limit) { result.code = TIME_LIMIT_REACHED; break; }
@@ -230,7 +231,10 @@ public:
       const bool worst_unchanged =
         std::abs(report.min_angle - previous.min_angle) < 1e-3 &&
         std::abs(report.max_angle - previous.max_angle) < 1e-3;
-      if(opt_.convergence > 0 && decrease < opt_.convergence && worst_unchanged)
+      quiet_iterations = decrease < opt_.convergence && worst_unchanged ? quiet_iterations + 1 : 0;
+      // Two quiet iterations in a row where polishing alternates between
+      // small angles (odd iterations) and large ones (even iterations).
+      if(opt_.convergence > 0 && quiet_iterations >= (opt_.polish_worst && opt_.polish_search ? 2 : 1))
       { result.code = CONVERGENCE_REACHED; break; }
     }
     result.working_memory_bytes = working_memory_bytes(opt_);
@@ -709,17 +713,46 @@ private:
       for(std::size_t i = 0; i < chosen.size(); ++i)
         if(success[i]) improved[owner[i]] = 1;
     }
+    if(!opt_.polish_search) return;
+    // A target no single vertex could improve: the two ends of its edge with
+    // the largest angle move together (a cap folded along a surface edge, or
+    // a sliver's diagonal on the surface, needs both ends slid at once), when
+    // both can move. (Trying the opposite edge too was measured: no better.)
+    std::fill(blocked.begin(), blocked.end(), 0);
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+    owner.clear();
+    for(std::size_t t = 0; t < targets.size(); ++t)
+    {
+      if(improved[t]) continue;
+      const auto& element = elements_[targets[t].first];
+      Vec3 p[L];
+      gather(targets[t].first, p);
+      int i = 0, j = 1;
+      Element::largest_angle_edge(p, i, j);
+      const std::uint32_t a = element[i], b = element[j];
+      if(motion_[a] == 0 || motion_[b] == 0 || blocked[a] || blocked[b]) continue;
+      edges.push_back({a, b});
+      owner.push_back(std::uint32_t(t));
+      for(std::uint32_t v : {a, b})
+        for(std::uint32_t k = incidence_offsets_[v]; k < incidence_offsets_[v + 1]; ++k)
+          for(std::uint32_t w : elements_[incidence_[k] / K]) blocked[w] = 1;
+    }
+    parallel_for_each_index(edges.size(), [&](std::size_t i) {
+      polish_edge(edges[i].first, edges[i].second, targets[owner[i]].second);
+    }, 1);
   }
 
   // Whether the star of v, with v at y, is better than its current worst
   // angles (c_min, c_max), for the smallest angle or (`largest`) the largest:
-  // that angle strictly better, the other no worse than the star's or the
-  // mesh's worst, whichever is worse; every element valid and within the
-  // guard. On success, (c_min, c_max) become the star's new worst angles.
+  // that angle strictly better; for a small-angle target the largest angle
+  // no worse than the star's or the mesh's worst, whichever is worse; for a
+  // large-angle target the smallest angle no worse than the star's own (a
+  // cap's repair must not open a new sliver); every element valid and
+  // within the guard. On success, (c_min, c_max) become the star's new worst angles.
   bool improves_star(std::uint32_t v, const Vec3& y, bool largest, double& c_min, double& c_max) const
   {
     double a, b;
-    const bool ok = largest ? star_quality(v, y, a, b, true, (std::max)(c_min, worst_.cos_min_angle), std::nextafter(c_max, 2.0))
+    const bool ok = largest ? star_quality(v, y, a, b, true, std::nextafter(c_min, 2.0), std::nextafter(c_max, 2.0))
                             : star_quality(v, y, a, b, true, c_min, (std::min)(c_max, worst_.cos_max_angle));
     if(!ok || (largest && !(b > c_max))) return false;
     c_min = a;
@@ -743,23 +776,167 @@ private:
       Vec3 p[L];
       gather(e, p);
       p[incidence_[i] % K] = y;
-      const double measure = Element::signed_measure(p);
-      if(!(measure > 0) || (Element::needs_exact_check(p, measure) && !Element::is_positive_exact(p))) return false;
-      if(e >= n_energy_) continue;
-      double a, b;
-      Element::angle_cosine_extremes(p, a, b);
-      if(!(a < must_beat_min) || b < must_keep_max) return false;
-      if(guard)
-      {
-        // The guard on the angles just computed (violates_guard would compute them again).
-        double bound_min, bound_max;
-        guard_bounds(e, bound_min, bound_max);
-        if(a > bound_min || b < bound_max) return false;
-      }
-      c_min = (std::max)(c_min, a);
-      c_max = (std::min)(c_max, b);
+      if(!element_passes(e, p, c_min, c_max, guard, must_beat_min, must_keep_max)) return false;
     }
     return true;
+  }
+
+  // One element of a star at trial positions p, for star_quality and
+  // pair_quality: valid, within the guard and the bounds, its worst angles
+  // folded into (c_min, c_max).
+  bool element_passes(std::size_t e, const Vec3* p, double& c_min, double& c_max, bool guard,
+                      double must_beat_min, double must_keep_max) const
+  {
+    const double measure = Element::signed_measure(p);
+    if(!(measure > 0) || (Element::needs_exact_check(p, measure) && !Element::is_positive_exact(p))) return false;
+    if(e >= n_energy_) return true;
+    double a, b;
+    Element::angle_cosine_extremes(p, a, b);
+    if(!(a < must_beat_min) || b < must_keep_max) return false;
+    if(guard)
+    {
+      // The guard on the angles just computed (violates_guard would compute them again).
+      double bound_min, bound_max;
+      guard_bounds(e, bound_min, bound_max);
+      if(a > bound_min || b < bound_max) return false;
+    }
+    c_min = (std::max)(c_min, a);
+    c_max = (std::min)(c_max, b);
+    return true;
+  }
+
+  // Worst angles (as cosines) of the union of the stars of a and b at the
+  // current positions; the same contract as star_quality.
+  bool pair_quality(std::uint32_t a, std::uint32_t b, double& c_min, double& c_max, bool guard,
+                    double must_beat_min, double must_keep_max) const
+  {
+    c_min = -1;
+    c_max = 1;
+    for(std::uint32_t v : {a, b})
+      for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
+      {
+        const std::size_t e = incidence_[i] / K;
+        if(v == b && std::find(elements_[e].begin(), elements_[e].end(), a) != elements_[e].end()) continue;
+        Vec3 p[L];
+        gather(e, p);
+        if(!element_passes(e, p, c_min, c_max, guard, must_beat_min, must_keep_max)) return false;
+      }
+    return true;
+  }
+
+  // A compass search for a and b moved by the same displacement, in the
+  // motion space of the more constrained one (both then go back onto their
+  // geometry), accepted on the union of their stars as improves_star
+  // accepts a single move. True if they moved.
+  bool polish_edge(std::uint32_t a, std::uint32_t b, bool largest)
+  {
+    double c_min, c_max;
+    if(!pair_quality(a, b, c_min, c_max, false, 2, -2)) return false;
+    if(motion_[b] < motion_[a]) std::swap(a, b);
+    // The tangent plane of the mean normal when both slide on a surface.
+    Vec3 frame = boundary_ ? boundary_->frames[a] : Vec3{0, 0, 0};
+    if(motion_[a] == 2 && motion_[b] == 2)
+    {
+      const Vec3& m = boundary_->frames[b];
+      frame = dot(frame, m) >= 0 ? frame + m : frame - m;
+      const double length = std::sqrt(squared_length(frame));
+      if(!(length > 0)) return false;
+      frame = (1 / length) * frame;
+    }
+    Vec3 directions[14];
+    const int nd = compass_directions(motion_[a], frame, directions);
+    const std::uint32_t ends[2] = {a, b};
+    bool on_geometry[2];
+    for(int k = 0; k < 2; ++k) on_geometry[k] = boundary_ && boundary_->on_geometry[ends[k]];
+    bool moved = false;
+    double radius = 0.5 * std::sqrt(squared_length(x_[b] - x_[a]));
+    const double smallest = radius / 32;
+    for(int round = 0; round < 16 && radius >= smallest; ++round)
+    {
+      // The first improving direction is taken at once: the volume budget
+      // records only the last projected move of each vertex.
+      bool found = false;
+      for(int d = 0; d < nd && !found; ++d)
+      {
+        Vec3 from[2], y[2], frame[2];
+        // Positions are tried in place (no other task reads these two
+        // stars), b projected after a has moved, so that b's volume change
+        // is measured with a where it goes.
+        for(int k = 0; k < 2; ++k)
+        {
+          const std::uint32_t v = ends[k];
+          from[k] = x_[v];
+          y[k] = from[k] + radius * constrained_direction(v, directions[d]);
+          frame[k] = on_geometry[k] ? boundary_->frames[v] : Vec3{0, 0, 0};
+          if(on_geometry[k]) y[k] = boundary_->project(v, y[k], frame[k]);
+          x_[v] = y[k];
+        }
+        double lo = 0, hi = 0;
+        const bool changed = !(y[0] == from[0] && y[1] == from[1]);
+        found = changed && (largest ? pair_quality(a, b, lo, hi, true, std::nextafter(c_min, 2.0), std::nextafter(c_max, 2.0)) && hi > c_max
+                                    : pair_quality(a, b, lo, hi, true, c_min, (std::min)(c_max, worst_.cos_max_angle)));
+        if(!found)
+        {
+          x_[a] = from[0];
+          x_[b] = from[1];
+          continue;
+        }
+        c_min = lo;
+        c_max = hi;
+        for(int k = 0; k < 2; ++k)
+          if(on_geometry[k])
+          {
+            boundary_->frames[ends[k]] = frame[k];
+            if(boundary_->accept) boundary_->accept(ends[k]);
+          }
+      }
+      if(!found) radius *= 0.5;
+      moved = moved || found;
+    }
+    return moved;
+  }
+
+  // The compass search's directions for a vertex of motion dimension
+  // `motion` (3: the 6 axes and 8 diagonals; 2: 8 in the plane orthogonal to
+  // `frame`; 1: both ways along `frame`); returns their number.
+  static int compass_directions(int motion, const Vec3& frame, Vec3* directions)
+  {
+    int nd = 0;
+    if(motion == 3)
+    {
+      for(int c = 0; c < 3; ++c)
+        for(double sign : {-1.0, 1.0})
+        {
+          Vec3 u{0, 0, 0};
+          u[c] = sign;
+          directions[nd++] = u;
+        }
+      const double r = 1 / std::sqrt(3.0);
+      for(int k = 0; k < 8; ++k) directions[nd++] = Vec3{k & 1 ? r : -r, k & 2 ? r : -r, k & 4 ? r : -r};
+    }
+    else if(motion == 2)
+    {
+      Vec3 t1, t2;
+      tangent_basis(frame, t1, t2);
+      const double r = std::sqrt(0.5);
+      const double c[8][2] = {{1, 0}, {r, r}, {0, 1}, {-r, r}, {-1, 0}, {-r, -r}, {0, -1}, {r, -r}};
+      for(const auto& w : c) directions[nd++] = w[0] * t1 + w[1] * t2;
+    }
+    else
+    {
+      directions[nd++] = frame;
+      directions[nd++] = -1.0 * frame;
+    }
+    return nd;
+  }
+
+  // The part of direction d in the motion space of vertex v.
+  Vec3 constrained_direction(std::uint32_t v, const Vec3& d) const
+  {
+    if(motion_[v] == 3) return d;
+    const Vec3& f = boundary_->frames[v];
+    if(motion_[v] == 2) return d - dot(d, f) * f;
+    return dot(d, f) * f;
   }
 
   // True if v moved.
@@ -810,32 +987,7 @@ private:
     // length, the best improving one taken, the radius halved when none
     // improves.
     Vec3 directions[14];
-    int nd = 0;
-    if(motion_[v] == 3)
-    {
-      for(int c = 0; c < 3; ++c)
-        for(double sign : {-1.0, 1.0})
-        {
-          Vec3 u{0, 0, 0};
-          u[c] = sign;
-          directions[nd++] = u;
-        }
-      const double r = 1 / std::sqrt(3.0);
-      for(int k = 0; k < 8; ++k) directions[nd++] = Vec3{k & 1 ? r : -r, k & 2 ? r : -r, k & 4 ? r : -r};
-    }
-    else if(motion_[v] == 2)
-    {
-      Vec3 t1, t2;
-      tangent_basis(boundary_->frames[v], t1, t2);
-      const double r = std::sqrt(0.5);
-      const double c[8][2] = {{1, 0}, {r, r}, {0, 1}, {-r, r}, {-1, 0}, {-r, -r}, {0, -1}, {r, -r}};
-      for(const auto& w : c) directions[nd++] = w[0] * t1 + w[1] * t2;
-    }
-    else
-    {
-      directions[nd++] = boundary_->frames[v];
-      directions[nd++] = -1.0 * boundary_->frames[v];
-    }
+    const int nd = compass_directions(motion_[v], motion_[v] < 3 ? boundary_->frames[v] : Vec3{0, 0, 0}, directions);
     double length = 0;
     int count = 0;
     for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)

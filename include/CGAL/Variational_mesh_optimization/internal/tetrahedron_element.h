@@ -280,6 +280,28 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
     cos_of_max_angle = lo >= 0 ? std::sqrt(lo) : -std::sqrt(-lo);
   }
 
+  // The local vertices (a, b) of the edge with the largest dihedral angle:
+  // the diagonal of a sliver, the edge a cap folds along.
+  static void largest_angle_edge(const Vec3* x, int& a, int& b)
+  {
+    Vec3 N[4];
+    face_normals(x, N);
+    double lo = 2;
+    for(int i = 0; i < 4; ++i)
+      for(int j = i + 1; j < 4; ++j)
+      {
+        const double m = squared_length(N[i]) * squared_length(N[j]);
+        const double c = m > 0 ? -dot(N[i], N[j]) / std::sqrt(m) : -1.0;
+        if(c < lo)
+        {
+          lo = c;
+          // The edge of faces i and j (opposite vertices i and j) joins the other two.
+          a = (i == 0 ? (j == 1 ? 2 : 1) : 0);
+          b = 6 - i - j - a;
+        }
+      }
+  }
+
   // True if some dihedral angle has a cosine above `cos_of_min_bound` (an
   // angle below the bound) or below `cos_of_max_bound` (an angle above it).
   // Compares squares, so it needs no square root or division.

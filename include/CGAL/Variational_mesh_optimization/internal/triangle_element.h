@@ -144,6 +144,24 @@ struct Triangle_element : Powered_energy<Triangle_element>
     cos_of_max_angle = lo;
   }
 
+  // The local vertices (a, b) of the edge opposite the largest angle.
+  static void largest_angle_edge(const Vec3* x, int& a, int& b)
+  {
+    double lo = 2;
+    for(int k = 0; k < 3; ++k)
+    {
+      const Vec3 u = x[(k + 1) % 3] - x[k], w = x[(k + 2) % 3] - x[k];
+      const double m = squared_length(u) * squared_length(w);
+      const double c = m > 0 ? dot(u, w) / std::sqrt(m) : 1.0;
+      if(c < lo)
+      {
+        lo = c;
+        a = (k + 1) % 3;
+        b = (k + 2) % 3;
+      }
+    }
+  }
+
   static bool violates_angle_bounds(const Vec3* x, double cos_of_min_bound, double cos_of_max_bound)
   {
     double c_min, c_max;

@@ -835,10 +835,13 @@ private:
     if(motion_[b] < motion_[a]) std::swap(a, b);
     // The tangent plane of the mean normal when both slide on a surface.
     Vec3 frame = boundary_ ? boundary_->frames[a] : Vec3{0, 0, 0};
-    if(motion_[a] == 2 && motion_[b] == 2)
+    if(motion_[a] == 2)
     {
-      const Vec3& m = boundary_->frames[b];
-      frame = dot(frame, m) >= 0 ? frame + m : frame - m;
+      if(motion_[b] == 2)
+      {
+        const Vec3& m = boundary_->frames[b];
+        frame = dot(frame, m) >= 0 ? frame + m : frame - m;
+      }
       const double length = std::sqrt(squared_length(frame));
       if(!(length > 0)) return false;
       frame = (1 / length) * frame;

@@ -68,6 +68,7 @@ static void test_quality_measures_match_cgal(const C3T3& c3t3)
 struct Cell_record
 {
   std::size_t invalid_finite_cells = 0;
+  std::size_t points_beyond_hull = 0; // (hull facet, finite vertex) pairs on the wrong side
   double min_angle_movable = 180, max_angle_movable = 0;
   double min_angle_all = 180, max_angle_all = 0;
 };
@@ -91,6 +92,24 @@ static Cell_record inspect(const Complex& c3t3)
     if(!movable) continue;
     r.min_angle_movable = (std::min)(r.min_angle_movable, lo);
     r.max_angle_movable = (std::max)(r.max_angle_movable, hi);
+  }
+  // Infinite cells are valid while the hull is convex: no finite vertex
+  // beyond the plane of a hull facet (as the facet of its finite cell, whose
+  // opposite vertex is on the inner side).
+  std::vector<typename std::decay_t<decltype(tr)>::Cell_handle> infinite_cells;
+  tr.incident_cells(tr.infinite_vertex(), std::back_inserter(infinite_cells));
+  for(auto c : infinite_cells)
+  {
+    const auto n = c->neighbor(c->index(tr.infinite_vertex()));
+    const int j = n->index(c);
+    Point p[4];
+    for(int k = 0; k < 4; ++k) p[k] = tr.point(n->vertex(k)).point();
+    for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v)
+    {
+      Point q[4] = {p[0], p[1], p[2], p[3]};
+      q[j] = tr.point(v).point();
+      if(CGAL::orientation(q[0], q[1], q[2], q[3]) == CGAL::NEGATIVE) ++r.points_beyond_hull;
+    }
   }
   return r;
 }
@@ -159,10 +178,17 @@ static void test_c3t3_sliding(const vmo_tools::Surface& surface, double size)
   tree.accelerate_distance_queries();
   std::map<C3T3::Vertex_handle, Point> start;
   for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v) start[v] = tr.point(v).point();
+  std::vector<C3T3::Vertex_handle> hull;
+  tr.adjacent_vertices(tr.infinite_vertex(), std::back_inserter(hull));
   const Cell_record before = inspect(c3t3);
+  CHECK(before.points_beyond_hull == 0);
   CGAL::variational_optimize_mesh_3(c3t3, VMO::parameters::fixed_boundary(false).number_of_iterations(10));
   const Cell_record after = inspect(c3t3);
   CHECK(after.invalid_finite_cells == 0);
+  CHECK_MSG(after.points_beyond_hull == 0, "%zu vertices beyond a hull facet", after.points_beyond_hull);
+  std::size_t hull_moved = 0;
+  for(auto v : hull) hull_moved += tr.point(v).point() != start[v];
+  CHECK_MSG(hull_moved > hull.size() / 4, "%zu of %zu hull vertices moved", hull_moved, hull.size());
   bool curves_kept = true;
   double farthest = 0;
   std::size_t surface_moved = 0;
@@ -181,8 +207,9 @@ static void test_c3t3_sliding(const vmo_tools::Surface& surface, double size)
   CHECK_MSG(farthest <= 1e-6 * vmo_tools::bounding_box_diagonal(surface), "a surface vertex is %.3g off", farthest);
   CHECK(after.min_angle_all >= before.min_angle_all);
   CHECK(after.max_angle_all <= before.max_angle_all);
-  std::printf("C3T3 sliding: %zu surface vertices moved, farthest %.3g; min dihedral %.2f -> %.2f, max %.2f -> %.2f\n",
-              surface_moved, farthest, before.min_angle_all, after.min_angle_all, before.max_angle_all,
+  std::printf("C3T3 sliding: %zu surface vertices moved (%zu of %zu on the hull), farthest %.3g; min dihedral %.2f -> "
+              "%.2f, max %.2f -> %.2f\n",
+              surface_moved, hull_moved, hull.size(), farthest, before.min_angle_all, after.min_angle_all, before.max_angle_all,
               after.max_angle_all);
 }
 
@@ -376,6 +403,7 @@ static void test_c3t3_with_features(const std::string& file)
   CGAL::variational_optimize_mesh_3(sliding, VMO::parameters::fixed_boundary(false).number_of_iterations(10));
   const Cell_record f = inspect(fixed), s = inspect(sliding);
   CHECK(s.invalid_finite_cells == 0 && f.invalid_finite_cells == 0);
+  CHECK(s.points_beyond_hull == 0 && f.points_beyond_hull == 0);
   bool corners_kept = true;
   double off_curve = 0, off_surface = 0;
   std::size_t curve_moved = 0, surface_moved = 0;

@@ -13,6 +13,7 @@
 #include <CGAL/Mesh_optimization_return_code.h>
 #include <CGAL/property_map.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <iterator>
 #include <map>
@@ -36,7 +37,8 @@ namespace CGAL {
 /// back after every move (unless `do_project(false)`); corners (dimension 0)
 /// stay, and so do vertices the normal-tensor test of
 /// internal/boundary_geometry.h finds at a sharp point (`feature_angle`,
-/// default 60 degrees). Vertices on the convex hull of the triangulation and
+/// default 60 degrees). Vertices on the convex hull of the triangulation move
+/// only as far as the hull stays convex (so the infinite cells stay valid);
 /// vertices with `get(vertex_is_constrained_map, v)` true always stay.
 ///
 /// Moving vertices breaks the Delaunay (regular) property of the
@@ -88,13 +90,62 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
   for(auto cit = tr.finite_cells_begin(); cit != tr.finite_cells_end(); ++cit)
     if(!c3t3.is_in_complex(cit)) add_cell(cit);
 
+  // Vertices on the convex hull of the triangulation move too, but an
+  // infinite cell stays valid only while no point lies beyond its finite
+  // facet: the hull must stay convex. Each hull facet, with any hull vertex
+  // next to one of its corners in place of the cell's opposite vertex, makes
+  // one more element without energy that must stay positive; a closed surface
+  // that is convex at every facet's neighbourhood is convex. Where a hull
+  // facet has such a neighbour already in its plane (flat parts of the hull),
+  // the vertices involved stay.
+  std::vector<Vertex_handle> stuck_on_hull;
+  if(tr.dimension() == 3)
+  {
+    std::vector<typename Tr::Facet> hull_facets; // as the facet of the finite cell
+    std::unordered_map<Vertex_handle, std::vector<Vertex_handle>, Handle_hash_function> hull_neighbours;
+    std::vector<typename Tr::Cell_handle> infinite_cells;
+    tr.incident_cells(tr.infinite_vertex(), std::back_inserter(infinite_cells));
+    for(auto c : infinite_cells)
+    {
+      const auto n = c->neighbor(c->index(tr.infinite_vertex()));
+      const int j = n->index(c);
+      hull_facets.push_back({n, j});
+      for(int a = 0; a < 4; ++a)
+        for(int b = 0; b < 4; ++b)
+          if(a != j && b != j && a != b) hull_neighbours[n->vertex(a)].push_back(n->vertex(b));
+    }
+    auto point = [&](Vertex_handle v) { return tr.geom_traits().construct_point_3_object()(tr.point(v)); };
+    for(const auto& [n, j] : hull_facets)
+    {
+      std::vector<Vertex_handle> near;
+      for(int a = 0; a < 4; ++a)
+        if(a != j)
+          for(Vertex_handle w : hull_neighbours[n->vertex(a)])
+            if(w != n->vertex(0) && w != n->vertex(1) && w != n->vertex(2) && w != n->vertex(3)) near.push_back(w);
+      std::sort(near.begin(), near.end(), [&](Vertex_handle a, Vertex_handle b) { return index.at(a) < index.at(b); });
+      near.erase(std::unique(near.begin(), near.end()), near.end());
+      for(Vertex_handle w : near)
+      {
+        Kernel::Element_vertices e;
+        typename GT::Point_3 p[4];
+        for(int k = 0; k < 4; ++k)
+        {
+          const Vertex_handle v = k == j ? w : n->vertex(k);
+          e[k] = index.at(v);
+          p[k] = point(v);
+        }
+        if(tr.geom_traits().orientation_3_object()(p[0], p[1], p[2], p[3]) == POSITIVE)
+          elements.push_back(e);
+        else
+          for(int k = 0; k < 4; ++k) stuck_on_hull.push_back(k == j ? w : n->vertex(k));
+      }
+    }
+  }
+
   using parameters::choose_parameter;
   using parameters::get_parameter;
   auto constrained = choose_parameter(get_parameter(np, internal_np::vertex_is_constrained),
                                       Constant_property_map<Vertex_handle, bool>(false));
-  // Hull vertices stay: moving one could invalidate an infinite cell.
-  std::vector<Vertex_handle> hull;
-  if(tr.dimension() == 3) tr.adjacent_vertices(tr.infinite_vertex(), std::back_inserter(hull));
   const bool fixed = choose_parameter(get_parameter(np, VMO::internal_np::fixed_boundary), true);
   const bool project = choose_parameter(get_parameter(np, internal_np::do_project), true);
   const double feature_angle = choose_parameter(get_parameter(np, VMO::internal_np::feature_angle), 60.0);
@@ -106,7 +157,7 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     const int dimension = c3t3.in_dimension(v);
     if((dimension == 3 || (dimension >= 1 && !fixed)) && !get(constrained, v)) motion[i] = 3;
   }
-  for(Vertex_handle v : hull) motion[index.at(v)] = 0;
+  for(Vertex_handle v : stuck_on_hull) motion[index.at(v)] = 0;
 
   VMO::internal::Compact_mesh<4> mesh =
     VMO::internal::make_compact_mesh<4>(x, elements, number_of_energy_elements, motion);

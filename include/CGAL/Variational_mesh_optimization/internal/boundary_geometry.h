@@ -252,6 +252,7 @@ public:
       const double len = std::sqrt(squared_length(area[f]));
       const Vec3 unit = len > 0 ? (1.0 / len) * area[f] : Vec3{0, 0, 0};
       const auto& t = d.faces[f];
+      face_in_patch_.push_back(std::uint32_t(patch_triangles_[patch[f]].size()));
       patch_triangles_[patch[f]].push_back(K::Triangle_3(P(t[0]), P(t[1]), P(t[2])));
       patch_normals_[patch[f]].push_back(unit);
       face_normal_.push_back(unit);
@@ -332,6 +333,17 @@ public:
     for(std::size_t v = 0; v < n && d.local_projection; ++v)
       if(class_[v] == SURFACE && vertex_face_offsets_[v + 1] > vertex_face_offsets_[v])
         hint_[v] = vertex_faces_[vertex_face_offsets_[v]];
+    // The tree search starts from the face of the last projection (in its
+    // patch's numbering): a tight first bound prunes most of the tree.
+    tree_hint_.assign(n, UINT32_MAX);
+    for(std::size_t v = 0; v < n; ++v)
+      if(class_[v] == SURFACE)
+        for(std::uint32_t i = vertex_face_offsets_[v]; i < vertex_face_offsets_[v + 1]; ++i)
+          if(face_patch_[vertex_faces_[i]] == home_[v])
+          {
+            tree_hint_[v] = face_in_patch_[vertex_faces_[i]];
+            break;
+          }
     on_geometry_.resize(n);
     for(std::size_t v = 0; v < n; ++v) on_geometry_[v] = class_[v] == SURFACE || class_[v] == CURVE;
 
@@ -445,7 +457,8 @@ public:
 
   /// The closest point to `p` on the input geometry of vertex v (its patch or
   /// its curve) and the frame there: the unit normal of the input face, or
-  /// the unit direction of the input segment.
+  /// the unit direction of the input segment. Updates v's search hints: one
+  /// thread at a time per vertex.
   Vec3 closest_point(std::uint32_t v, const Vec3& p, Vec3& frame) const
   {
     const K::Point_3 q(p[0], p[1], p[2]);
@@ -453,8 +466,15 @@ public:
     {
       Vec3 local;
       if(local_closest_point(v, p, local, frame)) return local;
-      const auto hit = patch_tree(home_[v]).closest_point_and_primitive(q);
-      frame = patch_normals_[home_[v]][std::size_t(hit.second - patch_triangles_[home_[v]].begin())];
+      const Triangle_tree& tree = patch_tree(home_[v]);
+      const Triangles& triangles = patch_triangles_[home_[v]];
+      std::uint32_t& h = tree_hint_[v];
+      const auto hit =
+        h == UINT32_MAX ? tree.closest_point_and_primitive(q)
+                        : tree.closest_point_and_primitive(q, std::make_pair(K().construct_projected_point_3_object()(triangles[h], q),
+                                                                             triangles.begin() + h));
+      h = std::uint32_t(hit.second - triangles.begin());
+      frame = patch_normals_[home_[v]][h];
       return Vec3{hit.first.x(), hit.first.y(), hit.first.z()};
     }
     if(class_[v] == CURVE)
@@ -719,6 +739,8 @@ private:
   std::vector<int> face_patch_;
   std::vector<std::uint32_t> vertex_face_offsets_, vertex_faces_;
   mutable std::vector<std::uint32_t> hint_; // per vertex; each written only by its own vertex's projection
+  mutable std::vector<std::uint32_t> tree_hint_; // likewise, for the tree search
+  std::vector<std::uint32_t> face_in_patch_;     // per input face: its index in its patch's triangles
   double tolerance_;
   bool project_;
   std::vector<std::uint8_t> class_, on_geometry_;

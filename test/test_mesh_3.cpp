@@ -398,6 +398,9 @@ static void test_c3t3_with_features(const std::string& file)
   std::map<vmo_tools::Feature_c3t3::Vertex_handle, Point> start;
   for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v) start[v] = tr.point(v).point();
   CHECK(!curves.empty() && sliding.number_of_vertices_in_complex() > 0);
+  // Fandisk's hull has flat parts (its flat faces): those vertices slide too.
+  std::vector<vmo_tools::Feature_c3t3::Vertex_handle> hull;
+  tr.adjacent_vertices(tr.infinite_vertex(), std::back_inserter(hull));
 
   CGAL::variational_optimize_mesh_3(fixed, CGAL::parameters::number_of_iterations(10));
   CGAL::variational_optimize_mesh_3(sliding, VMO::parameters::fixed_boundary(false).number_of_iterations(10));
@@ -423,14 +426,17 @@ static void test_c3t3_with_features(const std::string& file)
       surface_moved += p != start[v];
     }
   }
+  std::size_t hull_moved = 0;
+  for(auto v : hull) hull_moved += tr.point(v).point() != start[v];
   CHECK(corners_kept);
   CHECK(curve_moved > 20 && surface_moved > 100);
+  CHECK_MSG(hull_moved > hull.size() / 4, "%zu of %zu hull vertices moved", hull_moved, hull.size());
   CHECK_MSG(off_curve <= 1e-6 * diagonal, "a curve vertex is %.3g off its input curve", off_curve);
   CHECK_MSG(off_surface <= 1e-6 * diagonal, "a surface vertex is %.3g off the input surface", off_surface);
   CHECK_MSG(s.min_angle_all > f.min_angle_all, "min dihedral: fixed %.2f, sliding %.2f", f.min_angle_all, s.min_angle_all);
-  std::printf("features (%s): %zu curve and %zu surface vertices moved; min / max dihedral fixed %.2f / %.2f, "
-              "sliding %.2f / %.2f\n", file.c_str(), curve_moved, surface_moved, f.min_angle_all, f.max_angle_all,
-              s.min_angle_all, s.max_angle_all);
+  std::printf("features (%s): %zu curve and %zu surface vertices moved (%zu of %zu on the hull); min / max dihedral "
+              "fixed %.2f / %.2f, sliding %.2f / %.2f\n", file.c_str(), curve_moved, surface_moved, hull_moved, hull.size(),
+              f.min_angle_all, f.max_angle_all, s.min_angle_all, s.max_angle_all);
 }
 
 int main(int argc, char** argv)

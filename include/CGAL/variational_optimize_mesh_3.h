@@ -95,9 +95,10 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
   // facet: the hull must stay convex. Each hull facet, with any hull vertex
   // next to one of its corners in place of the cell's opposite vertex, makes
   // one more element without energy that must stay positive; a closed surface
-  // that is convex at every facet's neighbourhood is convex. Where a hull
-  // facet has such a neighbour already in its plane (flat parts of the hull),
-  // the vertices involved stay.
+  // that is convex at every facet's neighbourhood is convex. Where such a
+  // neighbour is already in the facet's plane (flat parts of the hull), the
+  // element is flat and only has to stay not negative (the kernel's rule for
+  // elements without energy that start flat).
   std::vector<Vertex_handle> stuck_on_hull;
   if(tr.dimension() == 3)
   {
@@ -134,9 +135,9 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
           e[k] = index.at(v);
           p[k] = point(v);
         }
-        if(tr.geom_traits().orientation_3_object()(p[0], p[1], p[2], p[3]) == POSITIVE)
+        if(tr.geom_traits().orientation_3_object()(p[0], p[1], p[2], p[3]) != NEGATIVE)
           elements.push_back(e);
-        else
+        else // not convex there (not from a valid triangulation): keep it as it is
           for(int k = 0; k < 4; ++k) stuck_on_hull.push_back(k == j ? w : n->vertex(k));
       }
     }

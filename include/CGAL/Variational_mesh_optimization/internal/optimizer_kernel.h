@@ -178,6 +178,14 @@ public:
     if(motion_.size() != x_.size()) throw std::invalid_argument("motion classes and points differ in number");
     if(n_energy_ > elements_.size()) throw std::invalid_argument("more energy elements than elements");
     build_incidence();
+    may_stay_flat_.assign(elements_.size() - n_energy_, 0);
+    for(std::size_t e = n_energy_; e < elements_.size(); ++e)
+    {
+      Vec3 p[L];
+      gather(e, p);
+      const double measure = Element::signed_measure(p);
+      may_stay_flat_[e - n_energy_] = !(measure > 0) || (Element::needs_exact_check(p, measure) && !Element::is_positive_exact(p));
+    }
   }
 
   Optimization_result run(const Kernel_options& options)
@@ -273,6 +281,18 @@ private:
     // each vertex's list because elements are visited in order.
     for(std::size_t e = 0; e < elements_.size(); ++e)
       for(int k = 0; k < K; ++k) incidence_[fill[elements_[e][k]]++] = std::uint32_t(e * K + k);
+  }
+
+  // Whether element e is valid at positions q (measure: its signed measure
+  // there): positively oriented, by CGAL's exact predicate where floating
+  // point is not sure. An element without energy that was flat at the start
+  // (a flat part of a convex hull) only has to stay not negative.
+  bool valid_at(std::size_t e, const Vec3* q, double measure) const
+  {
+    const bool unsure = Element::needs_exact_check(q, measure);
+    if(e >= n_energy_ && may_stay_flat_[e - n_energy_])
+      return unsure ? !Element::is_negative_exact(q) : measure > 0;
+    return measure > 0 && (!unsure || Element::is_positive_exact(q));
   }
 
   // The guard for element e at new positions q: worse than the bound (for a
@@ -495,8 +515,7 @@ private:
         Vec3 q[L];
         gather_moved(e, q);
         const double measure = Element::signed_measure(q);
-        if(!(measure > 0) || (Element::needs_exact_check(q, measure) && !Element::is_positive_exact(q)) ||
-           violates_guard(e, q))
+        if(!valid_at(e, q, measure) || violates_guard(e, q))
           element_scratch_[e] = 0.0f;
       });
       const std::size_t stopped = parallel_reduce_index(
@@ -613,12 +632,15 @@ private:
     gather(e, p);
     for(int k = 0; k < K; ++k) d[k] = direction_[elements_[e][k]];
     for(int k = K; k < L; ++k) d[k] = Vec3{0, 0, 0};
-    const double t = Element::max_step(p, d, opt_.keep_fraction);
-    if(t < 1) return float(0.9 * t);
+    // An element that may stay flat has no size to keep.
+    if(!(e >= n_energy_ && may_stay_flat_[e - n_energy_]))
+    {
+      const double t = Element::max_step(p, d, opt_.keep_fraction);
+      if(t < 1) return float(0.9 * t);
+    }
     Vec3 q[L];
     for(int k = 0; k < L; ++k) q[k] = p[k] + d[k];
-    const double measure = Element::signed_measure(q);
-    if(!(measure > 0) || (Element::needs_exact_check(q, measure) && !Element::is_positive_exact(q))) return 0.5f;
+    if(!valid_at(e, q, Element::signed_measure(q))) return 0.5f;
     return violates_guard(e, q) ? 0.5f : 1.0f;
   }
 
@@ -787,8 +809,7 @@ private:
   bool element_passes(std::size_t e, const Vec3* p, double& c_min, double& c_max, bool guard,
                       double must_beat_min, double must_keep_max) const
   {
-    const double measure = Element::signed_measure(p);
-    if(!(measure > 0) || (Element::needs_exact_check(p, measure) && !Element::is_positive_exact(p))) return false;
+    if(!valid_at(e, p, Element::signed_measure(p))) return false;
     if(e >= n_energy_) return true;
     double a, b;
     Element::angle_cosine_extremes(p, a, b);
@@ -1101,6 +1122,7 @@ private:
   std::vector<Vec3>& x_;
   const std::vector<Element_vertices>& elements_;
   std::size_t n_energy_;
+  std::vector<std::uint8_t> may_stay_flat_; // per element without energy: not positive at the start
   const std::vector<std::uint8_t>& motion_;
   Boundary_motion* boundary_;
   const std::vector<Vec3>* references_;

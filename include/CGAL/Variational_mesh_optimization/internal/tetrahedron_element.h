@@ -332,6 +332,13 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
                              P(x[2][0], x[2][1], x[2][2]), P(x[3][0], x[3][1], x[3][2])) == CGAL::POSITIVE;
   }
 
+  static bool is_negative_exact(const Vec3* x)
+  {
+    typedef CGAL::Exact_predicates_inexact_constructions_kernel::Point_3 P;
+    return CGAL::orientation(P(x[0][0], x[0][1], x[0][2]), P(x[1][0], x[1][1], x[1][2]),
+                             P(x[2][0], x[2][1], x[2][2]), P(x[3][0], x[3][1], x[3][2])) == CGAL::NEGATIVE;
+  }
+
   // Relative floating-point size below which the exact predicate is consulted.
   static bool needs_exact_check(const Vec3* x, double V)
   {

@@ -179,6 +179,14 @@ struct Triangle_element : Powered_energy<Triangle_element>
                              P(x[2][0], x[2][1], x[2][2]), P(top[0], top[1], top[2])) == CGAL::POSITIVE;
   }
 
+  static bool is_negative_exact(const Vec3* x)
+  {
+    typedef CGAL::Exact_predicates_inexact_constructions_kernel::Point_3 P;
+    const Vec3 top = x[0] + x[3];
+    return CGAL::orientation(P(x[0][0], x[0][1], x[0][2]), P(x[1][0], x[1][1], x[1][2]),
+                             P(x[2][0], x[2][1], x[2][2]), P(top[0], top[1], top[2])) == CGAL::NEGATIVE;
+  }
+
   static bool needs_exact_check(const Vec3* x, double measure)
   {
     const double L2 = (std::max)(squared_length(x[1] - x[0]), squared_length(x[2] - x[0]));

@@ -614,10 +614,12 @@ private:
     {
       const std::uint32_t b = fan_[i][0], c = fan_[i][1];
       to_result = (std::min)(to_result, squared_distance_to_triangle(input_points_[v], y, pts[b], pts[c]));
-      to_input = (std::max)(to_input, squared_distance_to_input_star((1.0 / 3) * (y + pts[b] + pts[c]), v));
+      // A sample nearer than to_input cannot raise it: stop its search there.
+      to_input = (std::max)(to_input, squared_distance_to_input_star((1.0 / 3) * (y + pts[b] + pts[c]), v, i, to_input));
       const Vec3 midpoint = 0.5 * (y + pts[b]);
-      to_input = (std::max)(to_input, (std::min)(squared_distance_to_input_star(midpoint, v),
-                                                 squared_distance_to_input_star(midpoint, b)));
+      const double from_v = squared_distance_to_input_star(midpoint, v, i, to_input);
+      if(from_v > to_input)
+        to_input = (std::max)(to_input, (std::min)(from_v, squared_distance_to_input_star(midpoint, b, fan_offsets_[b], to_input)));
     }
     return std::sqrt((std::max)(to_result, to_input));
   }
@@ -635,27 +637,42 @@ private:
     for(std::uint32_t i = begin; i < end; ++i)
     {
       const std::uint32_t b = fan_[i][0], c = fan_[i][1];
-      if(!near_input_star((1.0 / 3) * (y + pts[b] + pts[c]), v, b2)) return true;
+      // The input face of the same fan entry holds both samples' nearest
+      // points most of the time: try it first.
+      if(!near_input_star((1.0 / 3) * (y + pts[b] + pts[c]), v, b2, i)) return true;
       const Vec3 midpoint = 0.5 * (y + pts[b]);
-      if(!near_input_star(midpoint, v, b2) && !near_input_star(midpoint, b, b2)) return true;
+      if(!near_input_star(midpoint, v, b2, i) && !near_input_star(midpoint, b, b2, fan_offsets_[b])) return true;
     }
     return false;
   }
 
-  double squared_distance_to_input_star(const Vec3& p, std::uint32_t v) const
+  // The squared distance from p to v's input star, trying fan entry `first`
+  // first; the search stops at the first face within `enough` (its distance
+  // is returned then, not the smallest).
+  double squared_distance_to_input_star(const Vec3& p, std::uint32_t v, std::uint32_t first, double enough) const
   {
+    const std::uint32_t begin = fan_offsets_[v], end = fan_offsets_[v + 1];
     double nearest = std::numeric_limits<double>::infinity();
-    for(std::uint32_t j = fan_offsets_[v]; j < fan_offsets_[v + 1]; ++j)
+    for(std::uint32_t k = 0; k < end - begin && nearest > enough; ++k)
+    {
+      const std::uint32_t j = first + k < end ? first + k : first + k - (end - begin);
       nearest = (std::min)(nearest, squared_distance_to_triangle(p, input_points_[v], input_points_[fan_[j][0]],
                                                                  input_points_[fan_[j][1]]));
+    }
     return nearest;
   }
-  bool near_input_star(const Vec3& p, std::uint32_t v, double squared_bound) const
+  // Whether p is within the bound of v's input star, trying fan entry
+  // `first` first (then the others in order).
+  bool near_input_star(const Vec3& p, std::uint32_t v, double squared_bound, std::uint32_t first) const
   {
-    for(std::uint32_t j = fan_offsets_[v]; j < fan_offsets_[v + 1]; ++j)
+    const std::uint32_t begin = fan_offsets_[v], end = fan_offsets_[v + 1];
+    for(std::uint32_t k = 0; k < end - begin; ++k)
+    {
+      const std::uint32_t j = first + k < end ? first + k : first + k - (end - begin);
       if(squared_distance_to_triangle(p, input_points_[v], input_points_[fan_[j][0]], input_points_[fan_[j][1]]) <=
          squared_bound)
         return true;
+    }
     return false;
   }
 
@@ -691,7 +708,7 @@ private:
   {
     const double bound = deviation_bound_ * quality_allowance(v, x);
     if(!deviation_exceeds(v, q, bound)) return q;
-    const double allowed = (std::max)(bound, deviation(v, x));
+    const double allowed = deviation_exceeds(v, x, bound) ? (std::max)(bound, deviation(v, x)) : bound;
     double lo = 0, hi = 1;
     Vec3 best = x, best_frame = frame;
     for(int step = 0; step < 6; ++step)

@@ -771,11 +771,12 @@ private:
   // large-angle target the smallest angle no worse than the star's own (a
   // cap's repair must not open a new sliver); every element valid and
   // within the guard. On success, (c_min, c_max) become the star's new worst angles.
-  bool improves_star(std::uint32_t v, const Vec3& y, bool largest, double& c_min, double& c_max) const
+  bool improves_star(std::uint32_t v, const Vec3& y, bool largest, double& c_min, double& c_max,
+                     std::uint32_t* failed = nullptr) const
   {
     double a, b;
-    const bool ok = largest ? star_quality(v, y, a, b, true, std::nextafter(c_min, 2.0), std::nextafter(c_max, 2.0))
-                            : star_quality(v, y, a, b, true, c_min, (std::min)(c_max, worst_.cos_max_angle));
+    const bool ok = largest ? star_quality(v, y, a, b, true, std::nextafter(c_min, 2.0), std::nextafter(c_max, 2.0), failed)
+                            : star_quality(v, y, a, b, true, c_min, (std::min)(c_max, worst_.cos_max_angle), failed);
     if(!ok || (largest && !(b > c_max))) return false;
     c_min = a;
     c_max = b;
@@ -786,19 +787,31 @@ private:
   // if an element of the star is not valid there (or, with `guard`, breaks
   // the worst-element guard), or as soon as one has a smallest angle no
   // better than `must_beat_min` or a largest angle worse than
-  // `must_keep_max` (cosines): most trial positions fail early.
+  // `must_keep_max` (cosines): most trial positions fail early. With
+  // `failed`, the star's element at that position is checked first and the
+  // position of a failing element is kept there: successive trials of one
+  // search mostly fail on the same element. The answer does not depend on
+  // the order.
   bool star_quality(std::uint32_t v, const Vec3& y, double& c_min, double& c_max, bool guard = false,
-                    double must_beat_min = 2, double must_keep_max = -2) const
+                    double must_beat_min = 2, double must_keep_max = -2, std::uint32_t* failed = nullptr) const
   {
     c_min = -1;
     c_max = 1;
-    for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
+    const std::uint32_t begin = incidence_offsets_[v], size = incidence_offsets_[v + 1] - begin;
+    const std::uint32_t first = failed && *failed < size ? *failed : 0;
+    for(std::uint32_t k = 0; k < size; ++k)
     {
+      const std::uint32_t slot = first + k < size ? first + k : first + k - size;
+      const std::uint32_t i = begin + slot;
       const std::size_t e = incidence_[i] / K;
       Vec3 p[L];
       gather(e, p);
       p[incidence_[i] % K] = y;
-      if(!element_passes(e, p, c_min, c_max, guard, must_beat_min, must_keep_max)) return false;
+      if(!element_passes(e, p, c_min, c_max, guard, must_beat_min, must_keep_max))
+      {
+        if(failed) *failed = slot;
+        return false;
+      }
     }
     return true;
   }
@@ -969,12 +982,13 @@ private:
     double c_min, c_max;
     if(!star_quality(v, x_[v], c_min, c_max)) return false;
     const bool on_geometry = boundary_ && boundary_->on_geometry[v];
+    std::uint32_t failed = 0; // where the last trial failed in v's star
     // Moves v to y (a boundary vertex goes back onto its geometry first) if
     // that improves its star.
     auto try_move = [&](Vec3 y) {
       Vec3 frame = on_geometry ? boundary_->frames[v] : Vec3{0, 0, 0};
       if(on_geometry) y = boundary_->project(v, y, frame);
-      if(y == x_[v] || !improves_star(v, y, largest, c_min, c_max)) return false;
+      if(y == x_[v] || !improves_star(v, y, largest, c_min, c_max, &failed)) return false;
       x_[v] = y;
       if(on_geometry)
       {
@@ -1035,7 +1049,7 @@ private:
       {
         Vec3 y = from + radius * directions[k], frame = from_frame;
         if(on_geometry) y = boundary_->project(v, y, frame);
-        if(y == from || !improves_star(v, y, largest, c_min, c_max)) continue;
+        if(y == from || !improves_star(v, y, largest, c_min, c_max, &failed)) continue;
         best = y;
         best_frame = frame;
       }

@@ -6,7 +6,8 @@
 //
 // usage: benchmark_tetrahedral [--smoke] [--data DIR] [--models hand,dragon,elephant]
 //                              [--sizes 10000,100000] [--iterations N] [--speed-tets N]
-//                              (models: hand, dragon, elephant, fandisk)
+//                              (models: hand, dragon, elephant, fandisk, fandisk-features:
+//                              fandisk with its sharp edges protected, detect_features(60))
 //                              [--out FILE.md]
 // --speed-tets N adds the speed section: the kernel alone (array front end)
 // on a raw Mesh_3 mesh of the hand with about N tetrahedra, on 1 and 2
@@ -53,10 +54,11 @@ struct Measure
 
 // Quality of the cells in the complex, and of those with a vertex inside a
 // subdomain (the ones a fixed-boundary optimizer can change).
-Measure measure(const C3T3& c3t3)
+template <class Complex>
+Measure measure(const Complex& c3t3)
 {
   const auto& tr = c3t3.triangulation();
-  std::map<C3T3::Vertex_handle, int> id;
+  std::map<typename Complex::Vertex_handle, int> id;
   std::vector<std::array<double, 3>> points;
   std::vector<std::array<int, 4>> tets;
   std::vector<char> movable;
@@ -85,6 +87,12 @@ Measure measure(const C3T3& c3t3)
   r.movable = VMO::tetrahedral_mesh_quality(points, tets, [&](std::size_t t) { return movable[t] != 0; });
   return r;
 }
+
+template <class T>
+struct Complex_tag
+{
+  using type = T;
+};
 
 struct Row
 {
@@ -142,7 +150,8 @@ int main(int argc, char** argv)
   }
   if(smoke) { models = {"hand"}; sizes = {3000}; iterations = 2; speed_tets = 3000; }
   const std::map<std::string, std::string> files = {
-    {"hand", "hand.off"}, {"dragon", "ChineseDragon-10kv.off"}, {"elephant", "elephant.off"}, {"fandisk", "fandisk.off"}};
+    {"hand", "hand.off"}, {"dragon", "ChineseDragon-10kv.off"}, {"elephant", "elephant.off"}, {"fandisk", "fandisk.off"},
+    {"fandisk-features", "fandisk.off"}};
 
   std::vector<Row> rows;
   double pipeline_vmo_seconds = 0;
@@ -152,137 +161,152 @@ int main(int argc, char** argv)
     vmo_tools::Surface surface;
     try { surface = vmo_tools::read_closed_surface(data + "/meshes/" + files.at(model), /*close_holes=*/true); }
     catch(const std::exception& e) { std::fprintf(stderr, "%s\n", e.what()); return 1; }
-    for(double target : sizes)
-    {
-      // Find the Mesh_3 size that gives about `target` tetrahedra
-      // (the count grows like size^-3).
-      double size = vmo_tools::bounding_box_diagonal(surface) / 20;
-      std::size_t count = 0;
-      for(int step = 0; step < 4; ++step)
+    // Every method starts from the same mesh, made by `make_mesh` (Mesh_3
+    // with or without protected features) for the complex type of `tag`.
+    auto bench = [&](auto tag, const auto& make_mesh, auto& domain) {
+      using Complex = typename decltype(tag)::type;
+      for(double target : sizes)
       {
-        C3T3 probe;
-        vmo_tools::make_raw_mesh_3(surface, size, probe);
-        count = probe.number_of_cells_in_complex();
-        if(std::abs(double(count) - target) < 0.15 * target) break;
-        size *= std::cbrt(double(count) / target);
-      }
-      char label[64];
-      std::snprintf(label, sizeof label, "%s-%.0fK", model.c_str(), target / 1000);
-      std::fprintf(stderr, "%s: Mesh_3 size %.5g gives %zu tetrahedra\n", label, size, count);
-      vmo_tools::Domain domain(surface);
+        // Find the Mesh_3 size that gives about `target` tetrahedra
+        // (the count grows like size^-3).
+        double size = vmo_tools::bounding_box_diagonal(surface) / 20;
+        std::size_t count = 0;
+        for(int step = 0; step < 4; ++step)
+        {
+          Complex probe;
+          make_mesh(surface, size, probe);
+          count = probe.number_of_cells_in_complex();
+          if(std::abs(double(count) - target) < 0.15 * target) break;
+          size *= std::cbrt(double(count) / target);
+        }
+        char label[64];
+        std::snprintf(label, sizeof label, "%s-%.0fK", model.c_str(), target / 1000);
+        std::fprintf(stderr, "%s: Mesh_3 size %.5g gives %zu tetrahedra\n", label, size, count);
 
-      auto run = [&](const std::string& method, int its, const std::function<void(C3T3&)>& f) {
-        C3T3 c3t3;
-        vmo_tools::make_raw_mesh_3(surface, size, c3t3);
-        const double t0 = now();
-        f(c3t3);
-        Row r;
-        r.seconds = now() - t0;
-        r.mesh = label;
-        r.method = method;
-        r.iterations = its;
-        r.tets = c3t3.number_of_cells_in_complex();
-        r.q = measure(c3t3);
-        rows.push_back(r);
-        std::fprintf(stderr, "%s\n", format_row(r).c_str());
-      };
-      run("raw Mesh_3", 0, [](C3T3&) {});
-      run("VMO conformal", iterations, [&](C3T3& c) {
-        CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0).convergence_tolerance(0.0).number_of_iterations(iterations));
-      });
-      run("VMO isometric", iterations, [&](C3T3& c) {
-        CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(0.5).convergence_tolerance(0.0).number_of_iterations(iterations));
-      });
-      run("VMO conformal, sliding surface", iterations, [&](C3T3& c) {
-        CGAL::variational_optimize_mesh_3(
-          c, VMO::parameters::mu(1.0).fixed_boundary(false).convergence_tolerance(0.0).number_of_iterations(iterations));
-      });
-      run("VMO conformal, sliding, volume unbounded", iterations, [&](C3T3& c) {
-        CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0)
-                                               .fixed_boundary(false)
-                                               .volume_tolerance(1.0)
-                                               .convergence_tolerance(0.0)
-                                               .number_of_iterations(iterations));
-      });
-      // Off the surface by at most 1e-3 of the diagonal: caps can be repaired.
-      const double tolerance = 1e-3 * vmo_tools::bounding_box_diagonal(surface);
-      run("VMO conformal, sliding, surface tolerance 1e-3 diag, volume unbounded", iterations, [&](C3T3& c) {
-        CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0)
-                                               .fixed_boundary(false)
-                                               .surface_tolerance(tolerance)
-                                               .volume_tolerance(1.0)
-                                               .convergence_tolerance(0.0)
-                                               .number_of_iterations(iterations));
-      });
-      run("Laplacian, same step control", iterations, [&](C3T3& c) {
-        CGAL::variational_optimize_mesh_3(c, VMO::parameters::direction_rule(VMO::Direction_rule::LAPLACIAN)
-                                               .worst_element_guard(false)
-                                               .convergence_tolerance(0.0)
-                                               .number_of_iterations(iterations));
-      });
-      // Close to a "smart" Laplacian: moves that would worsen the worst
-      // element are cut back by the same guard.
-      run("Laplacian, same step control + guard", iterations, [&](C3T3& c) {
-        CGAL::variational_optimize_mesh_3(c, VMO::parameters::direction_rule(VMO::Direction_rule::LAPLACIAN)
-                                               .convergence_tolerance(0.0)
-                                               .number_of_iterations(iterations));
-      });
-      namespace P = CGAL::parameters;
-#if CGAL_VERSION_MAJOR >= 6
-      run("CGAL odt_optimize_mesh_3", iterations, [&](C3T3& c) {
-        CGAL::odt_optimize_mesh_3(c, domain, P::max_iteration_number(iterations).convergence(0).freeze_bound(0));
-      });
-      run("CGAL lloyd_optimize_mesh_3", iterations, [&](C3T3& c) {
-        CGAL::lloyd_optimize_mesh_3(c, domain, P::max_iteration_number(iterations).convergence(0).freeze_bound(0));
-      });
-      if(!smoke)
-      {
-        run("CGAL perturb_mesh_3", 0, [&](C3T3& c) { CGAL::perturb_mesh_3(c, domain); });
-        run("CGAL exude_mesh_3", 0, [&](C3T3& c) { CGAL::exude_mesh_3(c); });
-      }
-#else
-      run("CGAL odt_optimize_mesh_3", iterations, [&](C3T3& c) {
-        CGAL::odt_optimize_mesh_3(c, domain, P::max_iteration_number = iterations, P::convergence = 0, P::freeze_bound = 0);
-      });
-      run("CGAL lloyd_optimize_mesh_3", iterations, [&](C3T3& c) {
-        CGAL::lloyd_optimize_mesh_3(c, domain, P::max_iteration_number = iterations, P::convergence = 0, P::freeze_bound = 0);
-      });
-      if(!smoke)
-      {
-        run("CGAL perturb_mesh_3", 0, [&](C3T3& c) { CGAL::perturb_mesh_3(c, domain); });
-        run("CGAL exude_mesh_3", 0, [&](C3T3& c) { CGAL::exude_mesh_3(c); });
-      }
-#endif
-      if(!smoke)
-      {
-        // Post-processing an already good mesh: the guard must keep it from
-        // getting worse. The pipeline is deterministic, so the first row is
-        // the start of the second.
-        auto pipeline = [&](C3T3& c) {
-#if CGAL_VERSION_MAJOR >= 6
-          CGAL::odt_optimize_mesh_3(c, domain, P::max_iteration_number(iterations));
-#else
-          CGAL::odt_optimize_mesh_3(c, domain, P::max_iteration_number = iterations);
-#endif
-          CGAL::perturb_mesh_3(c, domain);
-          CGAL::exude_mesh_3(c);
+        auto run = [&](const std::string& method, int its, const std::function<void(Complex&)>& f) {
+          Complex c3t3;
+          make_mesh(surface, size, c3t3);
+          const double t0 = now();
+          f(c3t3);
+          Row r;
+          r.seconds = now() - t0;
+          r.mesh = label;
+          r.method = method;
+          r.iterations = its;
+          r.tets = c3t3.number_of_cells_in_complex();
+          r.q = measure(c3t3);
+          rows.push_back(r);
+          std::fprintf(stderr, "%s\n", format_row(r).c_str());
         };
-        run("CGAL ODT + perturb + exude", 0, pipeline);
-        run("  then VMO conformal", iterations, [&](C3T3& c) {
-          pipeline(c);
-          const double t0 = now();
-          CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0).number_of_iterations(iterations));
-          pipeline_vmo_seconds = now() - t0;
+        run("raw Mesh_3", 0, [](Complex&) {});
+        run("VMO conformal", iterations, [&](Complex& c) {
+          CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0).convergence_tolerance(0.0).number_of_iterations(iterations));
         });
-        rows.back().seconds = pipeline_vmo_seconds;
-        run("  then VMO conformal, sliding surface", iterations, [&](C3T3& c) {
-          pipeline(c);
-          const double t0 = now();
-          CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0).fixed_boundary(false).number_of_iterations(iterations));
-          pipeline_vmo_seconds = now() - t0;
+        run("VMO isometric", iterations, [&](Complex& c) {
+          CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(0.5).convergence_tolerance(0.0).number_of_iterations(iterations));
         });
-        rows.back().seconds = pipeline_vmo_seconds;
+        run("VMO conformal, sliding surface", iterations, [&](Complex& c) {
+          CGAL::variational_optimize_mesh_3(
+            c, VMO::parameters::mu(1.0).fixed_boundary(false).convergence_tolerance(0.0).number_of_iterations(iterations));
+        });
+        run("VMO conformal, sliding, volume unbounded", iterations, [&](Complex& c) {
+          CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0)
+                                                 .fixed_boundary(false)
+                                                 .volume_tolerance(1.0)
+                                                 .convergence_tolerance(0.0)
+                                                 .number_of_iterations(iterations));
+        });
+        // Off the surface by at most 1e-3 of the diagonal: caps can be repaired.
+        const double tolerance = 1e-3 * vmo_tools::bounding_box_diagonal(surface);
+        run("VMO conformal, sliding, surface tolerance 1e-3 diag, volume unbounded", iterations, [&](Complex& c) {
+          CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0)
+                                                 .fixed_boundary(false)
+                                                 .surface_tolerance(tolerance)
+                                                 .volume_tolerance(1.0)
+                                                 .convergence_tolerance(0.0)
+                                                 .number_of_iterations(iterations));
+        });
+        run("Laplacian, same step control", iterations, [&](Complex& c) {
+          CGAL::variational_optimize_mesh_3(c, VMO::parameters::direction_rule(VMO::Direction_rule::LAPLACIAN)
+                                                 .worst_element_guard(false)
+                                                 .convergence_tolerance(0.0)
+                                                 .number_of_iterations(iterations));
+        });
+        // Close to a "smart" Laplacian: moves that would worsen the worst
+        // element are cut back by the same guard.
+        run("Laplacian, same step control + guard", iterations, [&](Complex& c) {
+          CGAL::variational_optimize_mesh_3(c, VMO::parameters::direction_rule(VMO::Direction_rule::LAPLACIAN)
+                                                 .convergence_tolerance(0.0)
+                                                 .number_of_iterations(iterations));
+        });
+        namespace P = CGAL::parameters;
+  #if CGAL_VERSION_MAJOR >= 6
+        run("CGAL odt_optimize_mesh_3", iterations, [&](Complex& c) {
+          CGAL::odt_optimize_mesh_3(c, domain, P::max_iteration_number(iterations).convergence(0).freeze_bound(0));
+        });
+        run("CGAL lloyd_optimize_mesh_3", iterations, [&](Complex& c) {
+          CGAL::lloyd_optimize_mesh_3(c, domain, P::max_iteration_number(iterations).convergence(0).freeze_bound(0));
+        });
+        if(!smoke)
+        {
+          run("CGAL perturb_mesh_3", 0, [&](Complex& c) { CGAL::perturb_mesh_3(c, domain); });
+          run("CGAL exude_mesh_3", 0, [&](Complex& c) { CGAL::exude_mesh_3(c); });
+        }
+  #else
+        run("CGAL odt_optimize_mesh_3", iterations, [&](Complex& c) {
+          CGAL::odt_optimize_mesh_3(c, domain, P::max_iteration_number = iterations, P::convergence = 0, P::freeze_bound = 0);
+        });
+        run("CGAL lloyd_optimize_mesh_3", iterations, [&](Complex& c) {
+          CGAL::lloyd_optimize_mesh_3(c, domain, P::max_iteration_number = iterations, P::convergence = 0, P::freeze_bound = 0);
+        });
+        if(!smoke)
+        {
+          run("CGAL perturb_mesh_3", 0, [&](Complex& c) { CGAL::perturb_mesh_3(c, domain); });
+          run("CGAL exude_mesh_3", 0, [&](Complex& c) { CGAL::exude_mesh_3(c); });
+        }
+  #endif
+        if(!smoke)
+        {
+          // Post-processing an already good mesh: the guard must keep it from
+          // getting worse. The pipeline is deterministic, so the first row is
+          // the start of the second.
+          auto pipeline = [&](Complex& c) {
+  #if CGAL_VERSION_MAJOR >= 6
+            CGAL::odt_optimize_mesh_3(c, domain, P::max_iteration_number(iterations));
+  #else
+            CGAL::odt_optimize_mesh_3(c, domain, P::max_iteration_number = iterations);
+  #endif
+            CGAL::perturb_mesh_3(c, domain);
+            CGAL::exude_mesh_3(c);
+          };
+          run("CGAL ODT + perturb + exude", 0, pipeline);
+          run("  then VMO conformal", iterations, [&](Complex& c) {
+            pipeline(c);
+            const double t0 = now();
+            CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0).number_of_iterations(iterations));
+            pipeline_vmo_seconds = now() - t0;
+          });
+          rows.back().seconds = pipeline_vmo_seconds;
+          run("  then VMO conformal, sliding surface", iterations, [&](Complex& c) {
+            pipeline(c);
+            const double t0 = now();
+            CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0).fixed_boundary(false).number_of_iterations(iterations));
+            pipeline_vmo_seconds = now() - t0;
+          });
+          rows.back().seconds = pipeline_vmo_seconds;
+        }
       }
+    };
+    if(model == "fandisk-features")
+    {
+      vmo_tools::Feature_domain domain(surface);
+      domain.detect_features(60);
+      bench(Complex_tag<vmo_tools::Feature_c3t3>{}, vmo_tools::make_raw_mesh_3_with_features, domain);
+    }
+    else
+    {
+      vmo_tools::Domain domain(surface);
+      bench(Complex_tag<C3T3>{}, vmo_tools::make_raw_mesh_3, domain);
     }
   }
 

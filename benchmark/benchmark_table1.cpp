@@ -18,6 +18,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -128,6 +129,12 @@ int main(int argc, char** argv)
     else { std::fprintf(stderr, "unknown option %s\n", a.c_str()); return 2; }
   }
   if(smoke) { cases = {"cube-1K"}; iterations = 3; }
+  if(!save_dir.empty())
+  {
+    std::error_code error;
+    std::filesystem::create_directories(save_dir, error);
+    if(error) { std::fprintf(stderr, "%s: cannot create the directory: %s\n", save_dir.c_str(), error.message().c_str()); return 1; }
+  }
 
   std::ostringstream table;
   table << "| case | vertices / tets | method | min / max dihedral | change of min / max | paper's change "

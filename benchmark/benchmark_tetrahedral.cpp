@@ -268,9 +268,26 @@ int main(int argc, char** argv)
         if(!smoke)
         {
           // Post-processing an already good mesh: the guard must keep it from
-          // getting worse. The pipeline is deterministic, so the first row is
-          // the start of the second.
-          auto pipeline = [&](Complex& c) {
+          // getting worse. Each pipeline is deterministic, so its row is the
+          // start of the two after it.
+          auto post_process = [&](const std::string& name, const std::function<void(Complex&)>& pipeline) {
+            run(name, 0, pipeline);
+            run("  then VMO conformal", iterations, [&](Complex& c) {
+              pipeline(c);
+              const double t0 = now();
+              CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0).number_of_iterations(iterations));
+              pipeline_vmo_seconds = now() - t0;
+            });
+            rows.back().seconds = pipeline_vmo_seconds;
+            run("  then VMO conformal, sliding surface", iterations, [&](Complex& c) {
+              pipeline(c);
+              const double t0 = now();
+              CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0).fixed_boundary(false).number_of_iterations(iterations));
+              pipeline_vmo_seconds = now() - t0;
+            });
+            rows.back().seconds = pipeline_vmo_seconds;
+          };
+          post_process("CGAL ODT + perturb + exude", [&](Complex& c) {
   #if CGAL_VERSION_MAJOR >= 6
             CGAL::odt_optimize_mesh_3(c, domain, P::max_iteration_number(iterations));
   #else
@@ -278,22 +295,12 @@ int main(int argc, char** argv)
   #endif
             CGAL::perturb_mesh_3(c, domain);
             CGAL::exude_mesh_3(c);
-          };
-          run("CGAL ODT + perturb + exude", 0, pipeline);
-          run("  then VMO conformal", iterations, [&](Complex& c) {
-            pipeline(c);
-            const double t0 = now();
-            CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0).number_of_iterations(iterations));
-            pipeline_vmo_seconds = now() - t0;
           });
-          rows.back().seconds = pipeline_vmo_seconds;
-          run("  then VMO conformal, sliding surface", iterations, [&](Complex& c) {
-            pipeline(c);
-            const double t0 = now();
-            CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0).fixed_boundary(false).number_of_iterations(iterations));
-            pipeline_vmo_seconds = now() - t0;
+          // What make_mesh_3 does by default after refinement.
+          post_process("CGAL perturb + exude (make_mesh_3 default)", [&](Complex& c) {
+            CGAL::perturb_mesh_3(c, domain);
+            CGAL::exude_mesh_3(c);
           });
-          rows.back().seconds = pipeline_vmo_seconds;
         }
       }
     };

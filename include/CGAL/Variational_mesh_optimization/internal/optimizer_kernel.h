@@ -16,6 +16,7 @@
 #include <CGAL/Variational_mesh_optimization/internal/parallel.h>
 #include <CGAL/Variational_mesh_optimization/internal/vec3.h>
 #include <CGAL/Mesh_optimization_return_code.h>
+#include <CGAL/enum.h>
 
 #include <algorithm>
 #include <array>
@@ -291,7 +292,7 @@ private:
   {
     const bool unsure = Element::needs_exact_check(q, measure);
     if(e >= n_energy_ && may_stay_flat_[e - n_energy_])
-      return unsure ? !Element::is_negative_exact(q) : measure > 0;
+      return unsure ? Element::exact_orientation(q) != CGAL::NEGATIVE : measure > 0;
     return measure > 0 && (!unsure || Element::is_positive_exact(q));
   }
 

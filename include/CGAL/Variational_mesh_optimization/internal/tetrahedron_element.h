@@ -325,19 +325,13 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
   }
 
   // CGAL's exact orientation predicate: the final word on validity.
-  static bool is_positive_exact(const Vec3* x)
+  static CGAL::Orientation exact_orientation(const Vec3* x)
   {
     typedef CGAL::Exact_predicates_inexact_constructions_kernel::Point_3 P;
     return CGAL::orientation(P(x[0][0], x[0][1], x[0][2]), P(x[1][0], x[1][1], x[1][2]),
-                             P(x[2][0], x[2][1], x[2][2]), P(x[3][0], x[3][1], x[3][2])) == CGAL::POSITIVE;
+                             P(x[2][0], x[2][1], x[2][2]), P(x[3][0], x[3][1], x[3][2]));
   }
-
-  static bool is_negative_exact(const Vec3* x)
-  {
-    typedef CGAL::Exact_predicates_inexact_constructions_kernel::Point_3 P;
-    return CGAL::orientation(P(x[0][0], x[0][1], x[0][2]), P(x[1][0], x[1][1], x[1][2]),
-                             P(x[2][0], x[2][1], x[2][2]), P(x[3][0], x[3][1], x[3][2])) == CGAL::NEGATIVE;
-  }
+  static bool is_positive_exact(const Vec3* x) { return exact_orientation(x) == CGAL::POSITIVE; }
 
   // Relative floating-point size below which the exact predicate is consulted.
   static bool needs_exact_check(const Vec3* x, double V)

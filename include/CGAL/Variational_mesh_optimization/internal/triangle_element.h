@@ -171,21 +171,14 @@ struct Triangle_element : Powered_energy<Triangle_element>
 
   // CGAL's exact orientation predicate on x0, x1, x2 and x0 + n: the sign of
   // det[x1 - x0, x2 - x0, n], i.e. of the signed measure.
-  static bool is_positive_exact(const Vec3* x)
+  static CGAL::Orientation exact_orientation(const Vec3* x)
   {
     typedef CGAL::Exact_predicates_inexact_constructions_kernel::Point_3 P;
     const Vec3 top = x[0] + x[3];
     return CGAL::orientation(P(x[0][0], x[0][1], x[0][2]), P(x[1][0], x[1][1], x[1][2]),
-                             P(x[2][0], x[2][1], x[2][2]), P(top[0], top[1], top[2])) == CGAL::POSITIVE;
+                             P(x[2][0], x[2][1], x[2][2]), P(top[0], top[1], top[2]));
   }
-
-  static bool is_negative_exact(const Vec3* x)
-  {
-    typedef CGAL::Exact_predicates_inexact_constructions_kernel::Point_3 P;
-    const Vec3 top = x[0] + x[3];
-    return CGAL::orientation(P(x[0][0], x[0][1], x[0][2]), P(x[1][0], x[1][1], x[1][2]),
-                             P(x[2][0], x[2][1], x[2][2]), P(top[0], top[1], top[2])) == CGAL::NEGATIVE;
-  }
+  static bool is_positive_exact(const Vec3* x) { return exact_orientation(x) == CGAL::POSITIVE; }
 
   static bool needs_exact_check(const Vec3* x, double measure)
   {

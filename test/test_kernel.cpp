@@ -128,7 +128,7 @@ static void test_derivatives_against_finite_differences()
 static void test_powered_derivatives_against_finite_differences()
 {
   const double exponents[] = {1.0, 2.0, 3.5};
-  double worst_gradient = 0, worst_hessian = 0, worst_value = 0, worst_fused = 0;
+  double worst_gradient = 0, worst_hessian = 0, worst_value = 0, worst_fused = 0, worst_all = 0;
   for(int trial = 0; trial < 1500; ++trial)
   {
     Vec3 x[4];
@@ -152,6 +152,16 @@ static void test_powered_derivatives_against_finite_differences()
       for(int c = 0; c < 3; ++c) { dg += (g[c] - g_generic[c]) * (g[c] - g_generic[c]); ng += g[c] * g[c]; }
       for(int c = 0; c < 6; ++c) { dh += (H[c] - H_generic[c]) * (H[c] - H_generic[c]); nh += H[c] * H[c]; }
       worst_fused = (std::max)(worst_fused, (std::max)(std::sqrt(dg / ng), std::sqrt(dh / nh)));
+    }
+    {
+      // The kernel's all-vertices version against the one-vertex one.
+      Vec3 g_all[4];
+      Sym3 H_all[4];
+      Tetrahedron_element::all_powered_vertex_derivatives(x, mu, nu, p, Tetrahedron_element::shape_scale(x), g_all, H_all);
+      double dg = 0, ng = 0, dh = 0, nh = 0;
+      for(int c = 0; c < 3; ++c) { dg += (g[c] - g_all[k][c]) * (g[c] - g_all[k][c]); ng += g[c] * g[c]; }
+      for(int c = 0; c < 6; ++c) { dh += (H[c] - H_all[k][c]) * (H[c] - H_all[k][c]); nh += H[c] * H[c]; }
+      worst_all = (std::max)(worst_all, (std::max)(std::sqrt(dg / ng), std::sqrt(dh / nh)));
     }
     const double h = 1e-5 * std::cbrt(Tetrahedron_element::signed_measure(x));
     Vec3 fd_g;
@@ -181,6 +191,7 @@ static void test_powered_derivatives_against_finite_differences()
   }
   CHECK_MSG(worst_value < 1e-12, "powered energy off by %.3g", worst_value);
   CHECK_MSG(worst_fused < 1e-11, "fused tetrahedron derivatives differ from the generic ones by %.3g", worst_fused);
+  CHECK_MSG(worst_all < 1e-11, "all-vertex tetrahedron derivatives differ from the one-vertex ones by %.3g", worst_all);
   CHECK_MSG(worst_gradient < 1e-5, "worst relative powered gradient error %.3g", worst_gradient);
   CHECK_MSG(worst_hessian < 1e-5, "worst relative powered Hessian error %.3g", worst_hessian);
 }
@@ -271,6 +282,7 @@ static void random_triangle(Vec3* x)
 static void test_triangle_derivatives_against_finite_differences()
 {
   double worst_gradient = 0, worst_plane = 0, worst_exact = 0, worst_powered = 0;
+  bool all_vertices_differ = false;
   for(int trial = 0; trial < 3000; ++trial)
   {
     Vec3 x[4];
@@ -333,7 +345,15 @@ static void test_triangle_derivatives_against_finite_differences()
           norm += form(full, u, v) * form(full, u, v);
         }
       const double plane_err = std::sqrt(err / norm);
-      if(is_powered) worst_powered = (std::max)(worst_powered, (std::max)(gerr, plane_err));
+      if(is_powered)
+      {
+        worst_powered = (std::max)(worst_powered, (std::max)(gerr, plane_err));
+        // The kernel's all-vertices call gives the same numbers.
+        Vec3 g_all[3];
+        Sym3 H_all[3];
+        Triangle_element::all_powered_vertex_derivatives(x, mu, a, p, Triangle_element::shape_scale(x), g_all, H_all);
+        all_vertices_differ = all_vertices_differ || !(g_all[k] == g) || !(H_all[k] == H);
+      }
       else
       {
         worst_plane = (std::max)(worst_plane, plane_err);
@@ -358,6 +378,7 @@ static void test_triangle_derivatives_against_finite_differences()
   CHECK_MSG(worst_plane < 1e-5, "triangle: worst relative in-plane Hessian error %.3g", worst_plane);
   CHECK_MSG(worst_exact < 1e-5, "triangle: worst relative exact Hessian error %.3g", worst_exact);
   CHECK_MSG(worst_powered < 1e-5, "triangle: worst relative powered derivative error %.3g", worst_powered);
+  CHECK_MSG(!all_vertices_differ, "triangle: all-vertex derivatives differ from the one-vertex ones");
 }
 
 // The equilateral triangle: energies 2 sqrt(3) and 2, a critical point of

@@ -58,6 +58,20 @@ struct Powered_energy
     for(int i = 0; i < 6; ++i) H[i] += w * He[i];
     if(p != 1) add_outer(H, p * (p - 1) * power(r, p - 2) / (c * c), ge);
   }
+
+  // The same for every vertex of the element at once: g[k] and H[k] are set
+  // to the derivatives with respect to local vertex k. Element kinds with
+  // shared terms (the tetrahedron) supply a faster one.
+  static void all_powered_vertex_derivatives(const Vec3* x, double mu, double size, double p, double scale, Vec3* g,
+                                             Sym3* H)
+  {
+    for(int k = 0; k < E::number_of_vertices; ++k)
+    {
+      g[k] = Vec3{0, 0, 0};
+      H[k] = Sym3{0, 0, 0, 0, 0, 0};
+      E::add_powered_vertex_derivatives(x, k, mu, size, p, scale, g[k], H[k]);
+    }
+  }
 };
 
 // f is positive at 0 and monotone between consecutive `breaks` (0 first, 1

@@ -20,10 +20,12 @@
 
 #include <algorithm>
 #include <array>
+#include <bitset>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <iterator>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -178,7 +180,11 @@ public:
       throw std::invalid_argument("boundary motion needs a frame and a geometry flag per vertex, and a projection");
     if(motion_.size() != x_.size()) throw std::invalid_argument("motion classes and points differ in number");
     if(n_energy_ > elements_.size()) throw std::invalid_argument("more energy elements than elements");
-    build_incidence();
+    for(const auto& e : elements_)
+      for(std::uint32_t v : e)
+        if(v >= x_.size())
+          throw std::out_of_range("element refers to vertex " + std::to_string(v) + " of " + std::to_string(x_.size()));
+    colour_chunks();
     may_stay_flat_.assign(elements_.size() - n_energy_, 0);
     for(std::size_t e = n_energy_; e < elements_.size(); ++e)
     {
@@ -197,10 +203,12 @@ public:
     Optimization_result result;
     const std::size_t n = x_.size();
     direction_.assign(n, Vec3{0, 0, 0});
+    hessian_.assign(n, Sym3{0, 0, 0, 0, 0, 0});
+    vertex_scale_.assign(n, 1.0f);
     if(opt_.mu < 1) vertex_size_.assign(n, 0.0);
     element_scratch_.assign(elements_.size(), 1.0f);
-    step_changed_.assign(n, 0);
-    peak_list_bytes_ = 0;
+    vertex_mark_.assign(n, 0);
+    peak_star_bytes_ = 0;
     if(boundary_ && !boundary_->caps.empty())
     {
       is_cap_.assign(n_energy_, 0);
@@ -249,9 +257,11 @@ public:
     result.working_memory_bytes = working_memory_bytes(opt_);
     // The run owns its scratch space only while it runs.
     std::vector<Vec3>().swap(direction_);
+    std::vector<Sym3>().swap(hessian_);
+    std::vector<float>().swap(vertex_scale_);
     std::vector<double>().swap(vertex_size_);
     std::vector<float>().swap(element_scratch_);
-    std::vector<std::uint8_t>().swap(step_changed_);
+    std::vector<std::uint8_t>().swap(vertex_mark_);
     std::vector<std::uint8_t>().swap(is_cap_);
     std::vector<double>().swap(cap_cos_);
     return result;
@@ -260,28 +270,75 @@ public:
   // Bytes of working memory held during a run, beyond the mesh arrays.
   std::size_t working_memory_bytes(const Kernel_options& o) const
   {
-    return x_.size() * (sizeof(Vec3) + 1 + (o.mu < 1 ? sizeof(double) : 0)) + elements_.size() * sizeof(float) +
-           incidence_offsets_.size() * sizeof(std::uint32_t) + incidence_.size() * sizeof(std::uint32_t) + peak_list_bytes_;
+    return x_.size() * (sizeof(Vec3) + sizeof(Sym3) + sizeof(float) + 1 + (o.mu < 1 ? sizeof(double) : 0)) +
+           elements_.size() * sizeof(float) + (chunks_by_colour_.size() + colour_offsets_.size()) * sizeof(std::uint32_t) +
+           peak_star_bytes_;
   }
 
 private:
-  void build_incidence()
+  // The kernel accumulates per-vertex sums element by element (each
+  // element's derivatives for all its vertices at once) instead of keeping
+  // lists of the elements around each vertex. Elements are cut into
+  // contiguous chunks (the compact mesh sorts them for locality), and the
+  // chunks coloured greedily so that two chunks of one colour share no
+  // vertex: chunks of a colour run in parallel without races, colours one
+  // after the other, so every sum has one order whatever the thread count.
+  void colour_chunks()
   {
-    const std::size_t n = x_.size();
-    incidence_offsets_.assign(n + 1, 0);
-    for(const auto& e : elements_)
-      for(std::uint32_t v : e)
+    const std::size_t m = elements_.size();
+    // Enough chunks per colour for the threads, few enough for locality.
+    chunk_size_ = (std::min)(std::size_t(4096), (std::max)(std::size_t(256), m / 256));
+    const std::size_t chunks = (m + chunk_size_ - 1) / chunk_size_;
+    std::vector<std::uint32_t> colour(chunks, 0);
+    // 64 colours at a time, one bit each per vertex; the chunks that find
+    // none of them free take the next 64 (a vertex in very many chunks).
+    std::vector<std::uint64_t> used(x_.size());
+    std::vector<std::uint32_t> pending(chunks);
+    for(std::size_t c = 0; c < chunks; ++c) pending[c] = std::uint32_t(c);
+    std::uint32_t colour_count = 0;
+    for(std::uint32_t base = 0; !pending.empty(); base += 64)
+    {
+      std::fill(used.begin(), used.end(), 0);
+      std::vector<std::uint32_t> left;
+      for(std::uint32_t c : pending)
       {
-        if(v >= n) throw std::out_of_range("element refers to vertex " + std::to_string(v) + " of " + std::to_string(n));
-        ++incidence_offsets_[v + 1];
+        const std::size_t begin = c * chunk_size_, end = (std::min)(m, begin + chunk_size_);
+        std::uint64_t taken = 0;
+        for(std::size_t e = begin; e < end; ++e)
+          for(std::uint32_t v : elements_[e]) taken |= used[v];
+        if(~taken == 0) { left.push_back(c); continue; }
+        int free_colour = 0;
+        while(taken >> free_colour & 1) ++free_colour;
+        colour[c] = base + std::uint32_t(free_colour);
+        colour_count = (std::max)(colour_count, colour[c] + 1);
+        for(std::size_t e = begin; e < end; ++e)
+          for(std::uint32_t v : elements_[e]) used[v] |= std::uint64_t(1) << free_colour;
       }
-    for(std::size_t v = 0; v < n; ++v) incidence_offsets_[v + 1] += incidence_offsets_[v];
-    incidence_.resize(incidence_offsets_[n]);
-    std::vector<std::uint32_t> fill(incidence_offsets_.begin(), incidence_offsets_.end() - 1);
-    // An entry is element * K + local index; energy elements come first in
-    // each vertex's list because elements are visited in order.
-    for(std::size_t e = 0; e < elements_.size(); ++e)
-      for(int k = 0; k < K; ++k) incidence_[fill[elements_[e][k]]++] = std::uint32_t(e * K + k);
+      pending.swap(left);
+    }
+    colour_offsets_.assign(colour_count + 1, 0);
+    for(std::uint32_t c : colour) ++colour_offsets_[c + 1];
+    for(std::uint32_t c = 0; c < colour_count; ++c) colour_offsets_[c + 1] += colour_offsets_[c];
+    chunks_by_colour_.resize(chunks);
+    std::vector<std::uint32_t> fill(colour_offsets_.begin(), colour_offsets_.end() - 1);
+    for(std::size_t c = 0; c < chunks; ++c) chunks_by_colour_[fill[colour[c]]++] = std::uint32_t(c);
+  }
+
+  // Calls body(e) for every element, colour by colour; body may write to the
+  // data of e's vertices.
+  template <class Body>
+  void for_each_element_by_colour(const Body& body) const
+  {
+    const std::size_t m = elements_.size();
+    for(std::size_t colour = 0; colour + 1 < colour_offsets_.size(); ++colour)
+    {
+      const std::uint32_t first = colour_offsets_[colour];
+      parallel_for_each_index(colour_offsets_[colour + 1] - first, [&](std::size_t i) {
+        const std::size_t begin = std::size_t(chunks_by_colour_[first + i]) * chunk_size_;
+        const std::size_t end = (std::min)(m, begin + chunk_size_);
+        for(std::size_t e = begin; e < end; ++e) body(e);
+      }, 1);
+    }
   }
 
   // Whether element e is valid at positions q (measure: its signed measure
@@ -377,19 +434,22 @@ private:
       std::fill(vertex_size_.begin(), vertex_size_.end(), n_energy_ ? total / double(n_energy_) : 1.0);
       return;
     }
-    parallel_for_each_index(x_.size(), [&](std::size_t v) {
-      double sum = 0;
-      int count = 0;
-      for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
+    // Sums and counts per vertex; the Hessian accumulators are free here.
+    std::fill(vertex_size_.begin(), vertex_size_.end(), 0.0);
+    parallel_for_each_index(x_.size(), [&](std::size_t v) { hessian_[v][0] = 0; });
+    for_each_element_by_colour([&](std::size_t e) {
+      if(e >= n_energy_) return;
+      Vec3 p[L];
+      gather(e, p);
+      const double size = Element::size(p);
+      for(std::uint32_t v : elements_[e])
       {
-        const std::size_t e = incidence_[i] / K;
-        if(e >= n_energy_) continue;
-        Vec3 p[L];
-        gather(e, p);
-        sum += Element::size(p);
-        ++count;
+        vertex_size_[v] += size;
+        hessian_[v][0] += 1;
       }
-      vertex_size_[v] = count ? sum / count : 0.0;
+    });
+    parallel_for_each_index(x_.size(), [&](std::size_t v) {
+      vertex_size_[v] = hessian_[v][0] > 0 ? vertex_size_[v] / hessian_[v][0] : 0.0;
     });
   }
   double ideal_size(std::size_t e) const
@@ -419,41 +479,56 @@ private:
     return std::isfinite(out[0]) && std::isfinite(out[1]) && std::isfinite(out[2]);
   }
 
+  // Each energy element adds its derivatives (or, for the Laplacian, its
+  // centroid) to the sums of its movable vertices; then each vertex solves
+  // for its step. The gradient sums live in direction_ until the solve.
   void compute_directions()
   {
+    const bool laplacian = opt_.direction == Direction_rule::LAPLACIAN;
+    parallel_for_each_index(x_.size(), [&](std::size_t v) {
+      direction_[v] = Vec3{0, 0, 0};
+      hessian_[v] = Sym3{0, 0, 0, 0, 0, 0};
+    });
+    for_each_element_by_colour([&](std::size_t e) {
+      if(e >= n_energy_ || !is_movable(e)) return;
+      const Element_vertices& vertices = elements_[e];
+      Vec3 p[L];
+      gather(e, p);
+      if(laplacian)
+      {
+        Vec3 centroid{0, 0, 0};
+        for(int k = 0; k < K; ++k) centroid += (1.0 / K) * p[k];
+        for(std::uint32_t v : vertices)
+        {
+          direction_[v] += centroid;
+          hessian_[v][0] += 1; // the count of elements
+        }
+        return;
+      }
+      Vec3 g[K];
+      Sym3 H[K];
+      Element::all_powered_vertex_derivatives(p, opt_.mu, ideal_size(e), opt_.exponent, element_scratch_[e], g, H);
+      for(int k = 0; k < K; ++k)
+      {
+        const std::uint32_t v = vertices[k];
+        if(motion_[v] == 0) continue;
+        direction_[v] += g[k];
+        Sym3& sum = hessian_[v];
+        for(int i = 0; i < 6; ++i) sum[i] += H[k][i];
+      }
+    });
     parallel_for_each_index(x_.size(), [&](std::size_t v) {
       Vec3& d = direction_[v];
-      d = Vec3{0, 0, 0};
-      if(motion_[v] == 0) return;
-      const std::uint32_t b = incidence_offsets_[v], end = incidence_offsets_[v + 1];
-      if(opt_.direction == Direction_rule::LAPLACIAN)
+      if(motion_[v] == 0) { d = Vec3{0, 0, 0}; return; }
+      if(laplacian)
       {
-        Vec3 c{0, 0, 0};
-        int count = 0;
-        for(std::uint32_t i = b; i < end; ++i)
-        {
-          const std::size_t e = incidence_[i] / K;
-          if(e >= n_energy_) continue;
-          for(std::uint32_t w : elements_[e]) c += (1.0 / K) * x_[w];
-          ++count;
-        }
-        if(count) d = (1.0 / count) * c - x_[v];
+        const double count = hessian_[v][0];
+        d = count > 0 ? (1.0 / count) * d - x_[v] : Vec3{0, 0, 0};
         if(motion_[v] == 2) d = d - dot(d, boundary_->frames[v]) * boundary_->frames[v];
         if(motion_[v] == 1) d = dot(d, boundary_->frames[v]) * boundary_->frames[v];
         return;
       }
-      Vec3 g{0, 0, 0};
-      Sym3 H{0, 0, 0, 0, 0, 0};
-      for(std::uint32_t i = b; i < end; ++i)
-      {
-        const std::size_t e = incidence_[i] / K;
-        if(e >= n_energy_) continue;
-        Vec3 p[L];
-        gather(e, p);
-        Element::add_powered_vertex_derivatives(p, int(incidence_[i] % K), opt_.mu, ideal_size(e), opt_.exponent,
-                                                element_scratch_[e], g, H);
-      }
-      d = -opt_.relaxation * constrained_newton_step(v, g, H);
+      d = -opt_.relaxation * constrained_newton_step(v, d, hessian_[v]);
     });
   }
 
@@ -510,30 +585,25 @@ private:
     });
     for(;;)
     {
-      parallel_for_each_index(elements_.size(), [&](std::size_t e) {
-        element_scratch_[e] = 1.0f;
-        if(!has_moving_vertex(e)) return;
-        Vec3 q[L];
-        gather_moved(e, q);
-        const double measure = Element::signed_measure(q);
-        if(!valid_at(e, q, measure) || violates_guard(e, q))
+      // A refusing element has a moving vertex, which it stops.
+      const std::size_t refusing = parallel_reduce_index(
+        elements_.size(), std::size_t(0),
+        [&](std::size_t e) -> std::size_t {
+          element_scratch_[e] = 1.0f;
+          if(!has_moving_vertex(e)) return 0;
+          Vec3 q[L];
+          gather_moved(e, q);
+          const double measure = Element::signed_measure(q);
+          if(valid_at(e, q, measure) && !violates_guard(e, q)) return 0;
           element_scratch_[e] = 0.0f;
-      });
-      const std::size_t stopped = parallel_reduce_index(
-        x_.size(), std::size_t(0),
-        [&](std::size_t v) -> std::size_t {
-          Vec3& d = direction_[v];
-          if(d[0] == 0 && d[1] == 0 && d[2] == 0) return 0;
-          for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
-            if(element_scratch_[incidence_[i] / K] == 0.0f)
-            {
-              d = Vec3{0, 0, 0};
-              return 1;
-            }
-          return 0;
+          return 1;
         },
         [](std::size_t a, std::size_t b) { return a + b; });
-      if(stopped == 0) break;
+      if(refusing == 0) break;
+      for_each_element_by_colour([&](std::size_t e) {
+        if(element_scratch_[e] == 0.0f)
+          for(std::uint32_t v : elements_[e]) direction_[v] = Vec3{0, 0, 0};
+      });
     }
     parallel_for_each_index(x_.size(), [&](std::size_t v) {
       const Vec3& d = direction_[v];
@@ -551,78 +621,84 @@ private:
   void control_steps()
   {
     const int scaling_rounds = 12;
-    // Round 0 looks at every element with a moving vertex. Later rounds look
-    // only at the elements of vertices whose step just changed (the others
-    // gave 1 and would give 1 again), through lists, so a round costs what
-    // it changes rather than a pass over the mesh. Each element's scale
-    // depends only on its own vertices: the lists' order does not matter.
-    std::vector<std::uint32_t>& changed = changed_vertices_;
-    for(int round = 0;; ++round)
+    // Round 0 looks at every element with a moving vertex.
+    parallel_for_each_index(elements_.size(), [&](std::size_t e) {
+      element_scratch_[e] = has_moving_vertex(e) ? step_scale(e) : 1.0f;
+    });
+    for_each_element_by_colour([&](std::size_t e) {
+      const float scale = element_scratch_[e];
+      if(scale < 1.0f)
+        for(std::uint32_t v : elements_[e]) vertex_scale_[v] = (std::min)(vertex_scale_[v], scale);
+    });
+    parallel_for_each_index(x_.size(), [&](std::size_t v) { vertex_mark_[v] = rescale(v, false); });
+    std::vector<std::uint32_t> changed;
+    for(std::size_t v = 0; v < x_.size(); ++v)
+      if(vertex_mark_[v]) changed.push_back(std::uint32_t(v));
+    if(changed.empty()) return;
+    std::fill(element_scratch_.begin(), element_scratch_.end(), 1.0f);
+    // Later rounds look only at the elements around the vertices whose step
+    // just changed (the others gave 1 and would give 1 again), usually a
+    // handful, so a round costs what it changes rather than a pass over the
+    // mesh. Each element's scale depends only on its own vertices, and each
+    // vertex takes a minimum: the lists' order does not matter.
+    std::vector<std::uint32_t> active, candidates;
+    for(int round = 1; !changed.empty(); ++round)
     {
       const bool last = round >= scaling_rounds;
-      auto rescale = [&](std::size_t v) -> std::uint8_t {
-        Vec3& d = direction_[v];
-        if(d[0] == 0 && d[1] == 0 && d[2] == 0) return 0;
-        float s = 1.0f;
-        for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
-          s = (std::min)(s, element_scratch_[incidence_[i] / K]);
-        if(s >= 1.0f) return 0;
-        d = last ? Vec3{0, 0, 0} : double(s) * d;
-        return 1;
-      };
-      changed.clear();
-      if(round == 0)
-      {
-        parallel_for_each_index(elements_.size(), [&](std::size_t e) {
-          element_scratch_[e] = has_moving_vertex(e) ? step_scale(e) : 1.0f;
-        });
-        parallel_for_each_index(x_.size(), [&](std::size_t v) { step_changed_[v] = rescale(v); });
-        for(std::size_t v = 0; v < x_.size(); ++v)
-          if(step_changed_[v]) changed.push_back(std::uint32_t(v));
-        std::fill(element_scratch_.begin(), element_scratch_.end(), 1.0f);
-      }
-      else
-      {
-        // 2 marks an element already listed (no scale is above 1).
-        active_elements_.clear();
-        for(std::uint32_t v : previously_changed_)
-          for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
+      add_stars(changed);
+      // 2 marks an element already listed (no scale is above 1).
+      active.clear();
+      for(std::uint32_t v : changed)
+        for(std::uint32_t entry : star(v))
+          if(element_scratch_[entry / K] != 2.0f)
           {
-            const std::uint32_t e = incidence_[i] / K;
-            if(element_scratch_[e] == 2.0f) continue;
-            element_scratch_[e] = 2.0f;
-            active_elements_.push_back(e);
+            element_scratch_[entry / K] = 2.0f;
+            active.push_back(entry / K);
           }
-        parallel_for_each_index(active_elements_.size(), [&](std::size_t i) {
-          const std::uint32_t e = active_elements_[i];
-          element_scratch_[e] = has_moving_vertex(e) ? step_scale(e) : 1.0f;
-        });
-        // Bit 2 marks a vertex already listed.
-        candidate_vertices_.clear();
-        for(std::uint32_t e : active_elements_)
-          for(std::uint32_t v : elements_[e])
-            if(!(step_changed_[v] & 2))
-            {
-              step_changed_[v] |= 2;
-              candidate_vertices_.push_back(v);
-            }
-        parallel_for_each_index(candidate_vertices_.size(), [&](std::size_t i) {
-          const std::uint32_t v = candidate_vertices_[i];
-          step_changed_[v] = rescale(v);
-        });
-        for(std::uint32_t v : candidate_vertices_)
-          if(step_changed_[v]) changed.push_back(v);
-        for(std::uint32_t e : active_elements_) element_scratch_[e] = 1.0f;
+      parallel_for_each_index(active.size(), [&](std::size_t i) {
+        const std::uint32_t e = active[i];
+        element_scratch_[e] = has_moving_vertex(e) ? step_scale(e) : 1.0f;
+      });
+      // Bit 2 marks a vertex already listed.
+      candidates.clear();
+      for(std::uint32_t e : active)
+      {
+        const float scale = element_scratch_[e];
+        for(std::uint32_t v : elements_[e])
+        {
+          vertex_scale_[v] = (std::min)(vertex_scale_[v], scale);
+          if(vertex_mark_[v] & 2) continue;
+          vertex_mark_[v] |= 2;
+          candidates.push_back(v);
+        }
+        element_scratch_[e] = 1.0f;
       }
-      if(changed.empty()) break;
-      previously_changed_.swap(changed);
+      parallel_for_each_index(candidates.size(), [&](std::size_t i) {
+        const std::uint32_t v = candidates[i];
+        vertex_mark_[v] = rescale(v, last);
+      });
+      changed.clear();
+      for(std::uint32_t v : candidates)
+        if(vertex_mark_[v]) changed.push_back(v);
+      std::sort(changed.begin(), changed.end());
     }
-    peak_list_bytes_ = (std::max)(peak_list_bytes_, sizeof(std::uint32_t) * (active_elements_.capacity() + candidate_vertices_.capacity() +
-                                                                      changed_vertices_.capacity() + previously_changed_.capacity()));
-    std::vector<std::uint32_t>().swap(active_elements_);
-    std::vector<std::uint32_t>().swap(candidate_vertices_);
-    std::vector<std::uint32_t>().swap(previously_changed_);
-    std::vector<std::uint32_t>().swap(changed_vertices_);
+    // Vertices whose mark was not cleared keep it; clear them for the next user.
+    std::fill(vertex_mark_.begin(), vertex_mark_.end(), 0);
+    peak_star_bytes_ = (std::max)(peak_star_bytes_, sizeof(std::uint32_t) * (active.capacity() + candidates.capacity() + changed.capacity()));
+    release_stars();
+  }
+
+  // A vertex takes the smallest scale its elements asked for (vertex_scale_,
+  // reset to 1 here): its step shrinks by that factor, or, in the `last`
+  // round, stops. True if its step changed.
+  std::uint8_t rescale(std::size_t v, bool last)
+  {
+    const float scale = vertex_scale_[v];
+    vertex_scale_[v] = 1.0f;
+    Vec3& d = direction_[v];
+    if(!(scale < 1.0f) || (d[0] == 0 && d[1] == 0 && d[2] == 0)) return 0;
+    d = last ? Vec3{0, 0, 0} : double(scale) * d;
+    return 1;
   }
 
   // The scale element e asks of its vertices' steps: 1 if the full move
@@ -643,6 +719,99 @@ private:
     for(int k = 0; k < L; ++k) q[k] = p[k] + d[k];
     if(!valid_at(e, q, Element::signed_measure(q))) return 0.5f;
     return violates_guard(e, q) ? 0.5f : 1.0f;
+  }
+
+  struct Star_range
+  {
+    const std::uint32_t *first, *last;
+    const std::uint32_t* begin() const { return first; }
+    const std::uint32_t* end() const { return last; }
+    std::uint32_t size() const { return std::uint32_t(last - first); }
+  };
+  bool has_star(std::uint32_t v) const
+  {
+    return !star_listed_.empty() && (star_listed_[v / 64] >> (v % 64) & 1) != 0;
+  }
+  // The place of a listed vertex among the listed ones: the listed vertices
+  // before its word, plus those before it in its word.
+  std::size_t star_slot(std::uint32_t v) const
+  {
+    const std::uint64_t below = (std::uint64_t(1) << (v % 64)) - 1;
+    return star_rank_[v / 64] + std::size_t(popcount(star_listed_[v / 64] & below));
+  }
+  static int popcount(std::uint64_t w) { return int(std::bitset<64>(w).count()); }
+  // The star of v (empty unless build_stars() listed v).
+  Star_range star(std::uint32_t v) const
+  {
+    if(!has_star(v)) return {nullptr, nullptr};
+    const std::size_t i = star_slot(v);
+    return {star_entries_.data() + star_offsets_[i], star_entries_.data() + star_offsets_[i + 1]};
+  }
+
+  // Lists the elements around each of `vertices` (sorted, no repeats) in
+  // one pass over the elements: step control and polishing need the stars
+  // of a few vertices only, so the kernel keeps no incidence lists for the
+  // whole mesh.
+  void build_stars(std::vector<std::uint32_t> vertices)
+  {
+    star_vertices_ = std::move(vertices);
+    const std::size_t words = (x_.size() + 63) / 64;
+    star_listed_.assign(words, 0);
+    for(std::uint32_t v : star_vertices_) star_listed_[v / 64] |= std::uint64_t(1) << (v % 64);
+    star_rank_.resize(words);
+    for(std::size_t w = 0, count = 0; w < words; ++w)
+    {
+      star_rank_[w] = std::uint32_t(count);
+      count += std::size_t(popcount(star_listed_[w]));
+    }
+    auto is_listed = [&](std::uint32_t v) { return has_star(v); };
+    // The elements touching a listed vertex, chunk by chunk, in element order.
+    const std::size_t m = elements_.size(), chunks = (m + chunk_size_ - 1) / chunk_size_;
+    std::vector<std::vector<std::uint32_t>> touching(chunks);
+    parallel_for_each_index(chunks, [&](std::size_t c) {
+      for(std::size_t e = c * chunk_size_; e < (std::min)(m, (c + 1) * chunk_size_); ++e)
+        for(std::uint32_t v : elements_[e])
+          if(is_listed(v)) { touching[c].push_back(std::uint32_t(e)); break; }
+    }, 1);
+    auto slot = [&](std::uint32_t v) { return star_slot(v); };
+    star_offsets_.assign(star_vertices_.size() + 1, 0);
+    std::size_t touching_bytes = words * (sizeof(std::uint64_t) + sizeof(std::uint32_t));
+    for(const auto& list : touching)
+    {
+      touching_bytes += list.capacity() * sizeof(std::uint32_t);
+      for(std::uint32_t e : list)
+        for(std::uint32_t v : elements_[e])
+          if(is_listed(v)) ++star_offsets_[slot(v) + 1];
+    }
+    for(std::size_t i = 0; i < star_vertices_.size(); ++i) star_offsets_[i + 1] += star_offsets_[i];
+    star_entries_.resize(star_offsets_.back());
+    std::vector<std::uint32_t> fill(star_offsets_.begin(), star_offsets_.end() - 1);
+    for(const auto& list : touching)
+      for(std::uint32_t e : list)
+        for(int k = 0; k < K; ++k)
+        {
+          const std::uint32_t v = elements_[e][k];
+          if(is_listed(v)) star_entries_[fill[slot(v)]++] = e * K + std::uint32_t(k);
+        }
+    peak_star_bytes_ = (std::max)(peak_star_bytes_, touching_bytes + sizeof(std::uint32_t) * (star_vertices_.capacity() +
+                                                      star_offsets_.capacity() + star_entries_.capacity() + fill.capacity()));
+  }
+  // Makes sure the stars of `vertices` (sorted) are listed, keeping those
+  // listed already.
+  void add_stars(const std::vector<std::uint32_t>& vertices)
+  {
+    if(std::includes(star_vertices_.begin(), star_vertices_.end(), vertices.begin(), vertices.end())) return;
+    std::vector<std::uint32_t> all;
+    std::set_union(star_vertices_.begin(), star_vertices_.end(), vertices.begin(), vertices.end(), std::back_inserter(all));
+    build_stars(std::move(all));
+  }
+  void release_stars()
+  {
+    std::vector<std::uint32_t>().swap(star_vertices_);
+    std::vector<std::uint32_t>().swap(star_offsets_);
+    std::vector<std::uint32_t>().swap(star_entries_);
+    std::vector<std::uint64_t>().swap(star_listed_);
+    std::vector<std::uint32_t>().swap(star_rank_);
   }
 
   // The sum of element energies trades a few bad elements for many good ones.
@@ -705,6 +874,16 @@ private:
     // before in the round (`tried` holds one bit per vertex of the target):
     // a target's vertices cannot move together (they share it), and the
     // first one is often one that cannot help.
+    if(targets.empty()) return;
+    {
+      std::vector<std::uint32_t> vertices;
+      for(const auto& target : targets)
+        for(std::uint32_t v : elements_[target.first])
+          if(motion_[v] > 0) vertices.push_back(v);
+      std::sort(vertices.begin(), vertices.end());
+      vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+      build_stars(std::move(vertices));
+    }
     std::vector<std::uint8_t> blocked(x_.size(), 0), improved(targets.size(), 0), tried(targets.size(), 0), success;
     std::vector<std::uint32_t> chosen, owner;
     for(int round = 0; round < (opt_.polish_search ? K : 1); ++round)
@@ -722,8 +901,8 @@ private:
           tried[t] = std::uint8_t(tried[t] | 1 << k);
           chosen.push_back(v);
           owner.push_back(std::uint32_t(t));
-          for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
-            for(std::uint32_t w : elements_[incidence_[i] / K]) blocked[w] = 1;
+          for(std::uint32_t entry : star(v))
+            for(std::uint32_t w : elements_[entry / K]) blocked[w] = 1;
           break;
         }
       }
@@ -736,7 +915,7 @@ private:
       for(std::size_t i = 0; i < chosen.size(); ++i)
         if(success[i]) improved[owner[i]] = 1;
     }
-    if(!opt_.polish_search) return;
+    if(!opt_.polish_search) { release_stars(); return; }
     // A target no single vertex could improve: the two ends of its edge with
     // the largest angle move together (a cap folded along a surface edge, or
     // a sliver's diagonal on the surface, needs both ends slid at once), when
@@ -757,12 +936,13 @@ private:
       edges.push_back({a, b});
       owner.push_back(std::uint32_t(t));
       for(std::uint32_t v : {a, b})
-        for(std::uint32_t k = incidence_offsets_[v]; k < incidence_offsets_[v + 1]; ++k)
-          for(std::uint32_t w : elements_[incidence_[k] / K]) blocked[w] = 1;
+        for(std::uint32_t entry : star(v))
+          for(std::uint32_t w : elements_[entry / K]) blocked[w] = 1;
     }
     parallel_for_each_index(edges.size(), [&](std::size_t i) {
       polish_edge(edges[i].first, edges[i].second, targets[owner[i]].second);
     }, 1);
+    release_stars();
   }
 
   // Whether the star of v, with v at y, is better than its current worst
@@ -798,16 +978,17 @@ private:
   {
     c_min = -1;
     c_max = 1;
-    const std::uint32_t begin = incidence_offsets_[v], size = incidence_offsets_[v + 1] - begin;
+    const Star_range around = star(v);
+    const std::uint32_t size = around.size();
     const std::uint32_t first = failed && *failed < size ? *failed : 0;
     for(std::uint32_t k = 0; k < size; ++k)
     {
       const std::uint32_t slot = first + k < size ? first + k : first + k - size;
-      const std::uint32_t i = begin + slot;
-      const std::size_t e = incidence_[i] / K;
+      const std::uint32_t entry = around.begin()[slot];
+      const std::size_t e = entry / K;
       Vec3 p[L];
       gather(e, p);
-      p[incidence_[i] % K] = y;
+      p[entry % K] = y;
       if(!element_passes(e, p, c_min, c_max, guard, must_beat_min, must_keep_max))
       {
         if(failed) *failed = slot;
@@ -848,9 +1029,9 @@ private:
     c_min = -1;
     c_max = 1;
     for(std::uint32_t v : {a, b})
-      for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
+      for(std::uint32_t entry : star(v))
       {
-        const std::size_t e = incidence_[i] / K;
+        const std::size_t e = entry / K;
         if(v == b && std::find(elements_[e].begin(), elements_[e].end(), a) != elements_[e].end()) continue;
         Vec3 p[L];
         gather(e, p);
@@ -1003,13 +1184,13 @@ private:
     {
       Vec3 g{0, 0, 0};
       Sym3 H{0, 0, 0, 0, 0, 0};
-      for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
+      for(std::uint32_t entry : star(v))
       {
-        const std::size_t e = incidence_[i] / K;
+        const std::size_t e = entry / K;
         if(e >= n_energy_) continue;
         Vec3 p[L];
         gather(e, p);
-        Element::add_powered_vertex_derivatives(p, int(incidence_[i] % K), opt_.mu, ideal_size(e), 8.0,
+        Element::add_powered_vertex_derivatives(p, int(entry % K), opt_.mu, ideal_size(e), 8.0,
                                                 Element::shape_scale(p), g, H);
       }
       const Vec3 d = constrained_newton_step(v, g, H);
@@ -1029,8 +1210,8 @@ private:
     const int nd = compass_directions(motion_[v], motion_[v] < 3 ? boundary_->frames[v] : Vec3{0, 0, 0}, directions);
     double length = 0;
     int count = 0;
-    for(std::uint32_t i = incidence_offsets_[v]; i < incidence_offsets_[v + 1]; ++i)
-      for(std::uint32_t w : elements_[incidence_[i] / K])
+    for(std::uint32_t entry : star(v))
+      for(std::uint32_t w : elements_[entry / K])
         if(w != v)
         {
           length += std::sqrt(squared_length(x_[w] - x_[v]));
@@ -1141,20 +1322,27 @@ private:
   const std::vector<std::uint8_t>& motion_;
   Boundary_motion* boundary_;
   const std::vector<Vec3>* references_;
-  std::vector<std::uint32_t> incidence_offsets_, incidence_;
+  std::size_t chunk_size_ = 1;
+  std::vector<std::uint32_t> chunks_by_colour_, colour_offsets_; // chunk indices, colour by colour
   Kernel_options opt_;
   Stats worst_;
-  std::vector<Vec3> direction_;
+  std::vector<Vec3> direction_;   // per vertex: its move (the gradient sum while directions are computed)
+  std::vector<Sym3> hessian_;     // per vertex: the Hessian sum (other sums when that is free)
+  std::vector<float> vertex_scale_; // per vertex: the smallest scale its elements ask, in step control
   std::vector<double> vertex_size_;
-  // One float per element, used by two phases in turn: measure() leaves each
-  // element's shape scale 1/V^(2/3) there for compute_directions(), and
-  // control_steps() then uses it for the step scale each element proposes.
+  // One float per element, used by phases in turn: measure() leaves each
+  // element's shape scale 1/V^(2/3) there for compute_directions(),
+  // control_steps() the scale each element proposes, project_boundary_moves()
+  // and polish_worst_elements() marks.
   std::vector<float> element_scratch_;
-  std::vector<std::uint8_t> step_changed_; // per vertex, during step control
-  // Step control's lists (elements to look at, vertices to rescale, vertices
-  // whose step changed), alive during control_steps() only.
-  std::vector<std::uint32_t> active_elements_, candidate_vertices_, changed_vertices_, previously_changed_;
-  std::size_t peak_list_bytes_ = 0; // their largest footprint in this run, for working_memory_bytes()
+  // Per vertex: its step changed (step control), it has a star (polishing).
+  std::vector<std::uint8_t> vertex_mark_;
+  // The elements around the vertices polishing works on, as element * K +
+  // local index in element order, alive during polish_worst_elements() only.
+  std::vector<std::uint32_t> star_vertices_, star_offsets_, star_entries_;
+  std::vector<std::uint64_t> star_listed_; // one bit per vertex: has a star
+  std::vector<std::uint32_t> star_rank_;   // listed vertices before each 64-bit word
+  std::size_t peak_star_bytes_ = 0; // their largest footprint in this run, for working_memory_bytes()
   std::vector<std::uint8_t> is_cap_;       // per energy element, when the boundary has caps
   std::vector<double> cap_cos_;            // each cap's own (cos of min angle, cos of max angle)
 

@@ -141,26 +141,22 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
   }
 
   // The kernel's hot path: the gradient and Hessian of the powered energy
-  // f = (e / c)^p (Powered_energy) with respect to local vertex k, in one
-  // pass. e depends on x_k only through S and V, with grad S = -2 s
-  // (s = l1 + l2 + l3), hess S = 6 I, grad V = n0, hess V = 0, so
-  //   grad f = w (e_S grad S + e_V n0),
-  //   hess f = w (6 e_S I - 2 e_SV (s n0^T + n0 s^T) + e_VV n0 n0^T) + w2 grad e grad e^T,
+  // f = (e / c)^p (Powered_energy) with respect to a vertex x_k, with
+  // s = sum_j (x_j - x_k) and n = grad_{x_k} V. e depends on x_k only
+  // through S and V, with grad S = -2 s, hess S = 6 I, grad V = n, hess V = 0, so
+  //   grad f = w (e_S grad S + e_V n),
+  //   hess f = w (6 e_S I - 2 e_SV (s n^T + n s^T) + e_VV n n^T) + w2 grad e grad e^T,
   // with w = p r^(p-1) / c, w2 = p (p-1) r^(p-2) / c^2: every term lies in
-  // span{I, s s^T, s n0^T + n0 s^T, n0 n0^T}. Same values as the generic
-  // Powered_energy version (which the tests also check), about half the work.
-  static void add_powered_vertex_derivatives(const Vec3* x, int k, double mu, double nu, double p, double inv_V23,
-                                             Vec3& g, Sym3& H)
+  // span{I, s s^T, s n^T + n s^T, n n^T}, and its coefficients depend on
+  // S and V only, the same for the four vertices.
+  struct Derivative_terms
   {
-    const int* r = relabel(k);
-    const Vec3& x0 = x[r[0]];
-    const Vec3 l1 = x[r[1]] - x0, l2 = x[r[2]] - x0, l3 = x[r[3]] - x0;
-    const Vec3 n0 = cross(l3 - l1, l2 - l1);
-    const Vec3 s = l1 + l2 + l3;
-    // V is linear in x0 with gradient n0 and vanishes on the opposite face: V = n0 . (x0 - x1).
-    const double V = -dot(n0, l1), inv_V = 1.0 / V;
-    // Sum of the squared edges: sum |l_i|^2 + sum_{i<j} |l_i - l_j|^2 = 4 sum |l_i|^2 - |s|^2.
-    const double S = 4 * (squared_length(l1) + squared_length(l2) + squared_length(l3)) - squared_length(s);
+    double g_s, g_n;         // grad f = g_s s + g_n n
+    double alpha, A, B, C;   // hess f = alpha I + A s s^T + B (s n^T + n s^T) + C n n^T
+  };
+  static Derivative_terms derivative_terms(double S, double V, double mu, double nu, double p, double inv_V23)
+  {
+    const double inv_V = 1.0 / V;
     double e = 0, e_S = 0, e_V = 0, e_SV = 0, e_VV = 0;
     if(mu > 0)
     {
@@ -187,18 +183,59 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
       w = p * power(ratio, p - 1) * inv_c;
       w2 = p == 1 ? 0.0 : p * (p - 1) * power(ratio, p - 2) * inv_c * inv_c;
     }
-    const double a = -2 * e_S, b = e_V; // grad e = a s + b n0
-    g += (w * a) * s + (w * b) * n0;
-    const double alpha = 6 * w * e_S;
-    const double A = w2 * a * a, B = -2 * w * e_SV + w2 * a * b, C = w * e_VV + w2 * b * b;
-    // H += alpha I + A s s^T + B (s n0^T + n0 s^T) + C n0 n0^T, as (A s + B n0) s^T + (B s + C n0) n0^T.
-    const Vec3 u = A * s + B * n0, v = B * s + C * n0;
-    H[0] += alpha + u[0] * s[0] + v[0] * n0[0];
-    H[1] += alpha + u[1] * s[1] + v[1] * n0[1];
-    H[2] += alpha + u[2] * s[2] + v[2] * n0[2];
-    H[3] += u[0] * s[1] + v[0] * n0[1];
-    H[4] += u[0] * s[2] + v[0] * n0[2];
-    H[5] += u[1] * s[2] + v[1] * n0[2];
+    const double a = -2 * e_S, b = e_V; // grad e = a s + b n
+    return {w * a, w * b, 6 * w * e_S, w2 * a * a, -2 * w * e_SV + w2 * a * b, w * e_VV + w2 * b * b};
+  }
+  // Adds the terms' gradient and Hessian at (s, n) to g and H.
+  static void add_derivatives(const Derivative_terms& t, const Vec3& s, const Vec3& n, Vec3& g, Sym3& H)
+  {
+    g += t.g_s * s + t.g_n * n;
+    // A s s^T + B (s n^T + n s^T) + C n n^T = (A s + B n) s^T + (B s + C n) n^T.
+    const Vec3 u = t.A * s + t.B * n, v = t.B * s + t.C * n;
+    H[0] += t.alpha + u[0] * s[0] + v[0] * n[0];
+    H[1] += t.alpha + u[1] * s[1] + v[1] * n[1];
+    H[2] += t.alpha + u[2] * s[2] + v[2] * n[2];
+    H[3] += u[0] * s[1] + v[0] * n[1];
+    H[4] += u[0] * s[2] + v[0] * n[2];
+    H[5] += u[1] * s[2] + v[1] * n[2];
+  }
+
+  // With respect to local vertex k: the same values as the generic
+  // Powered_energy version (which the tests also check), about half the work.
+  static void add_powered_vertex_derivatives(const Vec3* x, int k, double mu, double nu, double p, double inv_V23,
+                                             Vec3& g, Sym3& H)
+  {
+    const int* r = relabel(k);
+    const Vec3& x0 = x[r[0]];
+    const Vec3 l1 = x[r[1]] - x0, l2 = x[r[2]] - x0, l3 = x[r[3]] - x0;
+    const Vec3 n0 = cross(l3 - l1, l2 - l1);
+    const Vec3 s = l1 + l2 + l3;
+    // V is linear in x0 with gradient n0 and vanishes on the opposite face: V = n0 . (x0 - x1).
+    const double V = -dot(n0, l1);
+    // Sum of the squared edges: sum |l_i|^2 + sum_{i<j} |l_i - l_j|^2 = 4 sum |l_i|^2 - |s|^2.
+    const double S = 4 * (squared_length(l1) + squared_length(l2) + squared_length(l3)) - squared_length(s);
+    add_derivatives(derivative_terms(S, V, mu, nu, p, inv_V23), s, n0, g, H);
+  }
+
+  // For the four vertices at once (the kernel sums them into per-vertex
+  // accumulators): the face normals, S, V and the terms are shared; per
+  // vertex k only s_k = sum_j x_j - 4 x_k and n_k = N_k differ.
+  static void all_powered_vertex_derivatives(const Vec3* x, double mu, double nu, double p, double inv_V23, Vec3* g,
+                                             Sym3* H)
+  {
+    Vec3 N[4];
+    face_normals(x, N);
+    const Vec3 e1 = x[1] - x[0], e2 = x[2] - x[0], e3 = x[3] - x[0];
+    const double S = squared_length(e1) + squared_length(e2) + squared_length(e3) + squared_length(e2 - e1) +
+                     squared_length(e3 - e1) + squared_length(e3 - e2);
+    const Derivative_terms t = derivative_terms(S, dot(e1, N[1]), mu, nu, p, inv_V23);
+    const Vec3 sum = (x[0] + x[1]) + (x[2] + x[3]);
+    for(int k = 0; k < 4; ++k)
+    {
+      g[k] = Vec3{0, 0, 0};
+      H[k] = Sym3{0, 0, 0, 0, 0, 0};
+      add_derivatives(t, sum - 4.0 * x[k], N[k], g[k], H[k]);
+    }
   }
 
   // The energy of the ideal element for weight mu: mu * 6 * 2^(1/3) + (1 - mu) * 2.
@@ -211,6 +248,16 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
     const Vec3 l1 = x[1] - x[0], l2 = x[2] - x[0], l3 = x[3] - x[0];
     const Vec3 m1 = d[1] - d[0], m2 = d[2] - d[0], m3 = d[3] - d[0];
     const double c0 = det(l1, l2, l3);
+    {
+      // Most moves are small next to the element: by Hadamard's inequality,
+      // |V(s) - V(0)| <= prod (|l_i| + s |m_i|) - prod |l_i| <= (L + M)^3 - L^3
+      // for s in [0, 1] (L, M: the longest l_i, m_i), so if that is below
+      // (1 - keep) V(0) the whole step is safe, without the cubic.
+      const double L = std::sqrt((std::max)({squared_length(l1), squared_length(l2), squared_length(l3)}));
+      const double M = std::sqrt((std::max)({squared_length(m1), squared_length(m2), squared_length(m3)}));
+      const double change = M * (3 * L * L + M * (3 * L + M)); // (L + M)^3 - L^3
+      if(change < (1 - keep) * c0) return 1.0;
+    }
     const double c1 = det(m1, l2, l3) + det(l1, m2, l3) + det(l1, l2, m3);
     const double c2 = det(l1, m2, m3) + det(m1, l2, m3) + det(m1, m2, l3);
     const double c3 = det(m1, m2, m3);

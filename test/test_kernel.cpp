@@ -129,6 +129,7 @@ static void test_powered_derivatives_against_finite_differences()
 {
   const double exponents[] = {1.0, 2.0, 3.5};
   double worst_gradient = 0, worst_hessian = 0, worst_value = 0, worst_fused = 0, worst_all = 0;
+  bool measure_differs = false;
   for(int trial = 0; trial < 1500; ++trial)
   {
     Vec3 x[4];
@@ -152,6 +153,16 @@ static void test_powered_derivatives_against_finite_differences()
       for(int c = 0; c < 3; ++c) { dg += (g[c] - g_generic[c]) * (g[c] - g_generic[c]); ng += g[c] * g[c]; }
       for(int c = 0; c < 6; ++c) { dh += (H[c] - H_generic[c]) * (H[c] - H_generic[c]); nh += H[c] * H[c]; }
       worst_fused = (std::max)(worst_fused, (std::max)(std::sqrt(dg / ng), std::sqrt(dh / nh)));
+    }
+    {
+      // The kernel's per-iteration measure of an element gives the separate calls' numbers.
+      double scale, energy, c_min, c_max, a_min, a_max;
+      Tetrahedron_element::measure_element(x, mu, nu, p, true, scale, energy, c_min, c_max);
+      Tetrahedron_element::angle_cosine_extremes(x, a_min, a_max);
+      const double separate_scale = Tetrahedron_element::shape_scale(x);
+      measure_differs = measure_differs || scale != separate_scale ||
+                        energy != Tetrahedron_element::powered_energy(x, mu, nu, p, separate_scale) || c_min != a_min ||
+                        c_max != a_max;
     }
     {
       // The kernel's all-vertices version against the one-vertex one.
@@ -192,6 +203,7 @@ static void test_powered_derivatives_against_finite_differences()
   CHECK_MSG(worst_value < 1e-12, "powered energy off by %.3g", worst_value);
   CHECK_MSG(worst_fused < 1e-11, "fused tetrahedron derivatives differ from the generic ones by %.3g", worst_fused);
   CHECK_MSG(worst_all < 1e-11, "all-vertex tetrahedron derivatives differ from the one-vertex ones by %.3g", worst_all);
+  CHECK_MSG(!measure_differs, "the tetrahedron's measure_element differs from its separate measures");
   CHECK_MSG(worst_gradient < 1e-5, "worst relative powered gradient error %.3g", worst_gradient);
   CHECK_MSG(worst_hessian < 1e-5, "worst relative powered Hessian error %.3g", worst_hessian);
 }

@@ -59,6 +59,18 @@ struct Powered_energy
     if(p != 1) add_outer(H, p * (p - 1) * power(r, p - 2) / (c * c), ge);
   }
 
+  // What the kernel measures of an element each iteration: its shape scale,
+  // its powered energy and, with `angles`, the cosines of its extreme
+  // angles. Element kinds whose three share terms (the tetrahedron) supply a
+  // faster one that gives the same numbers.
+  static void measure_element(const Vec3* x, double mu, double size, double p, bool angles, double& scale,
+                              double& energy, double& c_min, double& c_max)
+  {
+    scale = E::shape_scale(x);
+    energy = powered_energy(x, mu, size, p, scale);
+    if(angles) E::angle_cosine_extremes(x, c_min, c_max);
+  }
+
   // The same for every vertex of the element at once: g[k] and H[k] are set
   // to the derivatives with respect to local vertex k. Element kinds with
   // shared terms (the tetrahedron) supply a faster one.

@@ -1276,12 +1276,14 @@ private:
         Stats r;
         Vec3 p[L];
         gather(e, p);
-        const double scale = Element::shape_scale(p);
+        const bool movable = is_movable(e);
+        double scale, c_min = -2, c_max = 2;
+        Element::measure_element(p, opt_.mu, ideal_size(e), opt_.exponent, movable, scale, r.energy, c_min, c_max);
         element_scratch_[e] = float(scale);
-        r.energy = Element::powered_energy(p, opt_.mu, ideal_size(e), opt_.exponent, scale);
-        if(is_movable(e))
+        if(movable)
         {
-          Element::angle_cosine_extremes(p, r.cos_min_angle, r.cos_max_angle);
+          r.cos_min_angle = c_min;
+          r.cos_max_angle = c_max;
           if(is_cap_.empty() || !is_cap_[e])
           {
             r.guard_cos_min_angle = r.cos_min_angle;

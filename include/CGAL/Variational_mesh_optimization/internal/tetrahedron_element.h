@@ -311,6 +311,10 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
   {
     Vec3 N[4];
     face_normals(x, N);
+    angle_cosine_extremes_from_normals(N, cos_of_min_angle, cos_of_max_angle);
+  }
+  static void angle_cosine_extremes_from_normals(const Vec3* N, double& cos_of_min_angle, double& cos_of_max_angle)
+  {
     double nn[4];
     for(int k = 0; k < 4; ++k) nn[k] = squared_length(N[k]);
     double hi_num = -1, hi_den = 1, lo_num = 1, lo_den = 1;
@@ -325,6 +329,27 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
     const double hi = hi_num / hi_den, lo = lo_num / lo_den;
     cos_of_min_angle = hi >= 0 ? std::sqrt(hi) : -std::sqrt(-hi);
     cos_of_max_angle = lo >= 0 ? std::sqrt(lo) : -std::sqrt(-lo);
+  }
+
+  // Powered_energy::measure_element with the face normals computed once:
+  // V = e1 . N1 is signed_measure's arithmetic, so the numbers are the same.
+  static void measure_element(const Vec3* x, double mu, double nu, double p, bool angles, double& scale,
+                              double& energy, double& c_min, double& c_max)
+  {
+    Vec3 N[4];
+    face_normals(x, N);
+    const double V = dot(x[1] - x[0], N[1]);
+    const double c = positive_cbrt(V);
+    scale = 1.0 / (c * c);
+    double e = std::numeric_limits<double>::infinity();
+    if(V > 0)
+    {
+      e = 0;
+      if(mu > 0) e += mu * sum_of_squared_edges(x) * scale;
+      if(mu < 1) e += (1 - mu) * (V / nu + nu / V);
+    }
+    energy = power(e / ideal_energy(mu), p);
+    if(angles) angle_cosine_extremes_from_normals(N, c_min, c_max);
   }
 
   // The local vertices (a, b) of the edge with the largest dihedral angle:

@@ -906,6 +906,70 @@ static void test_bad_input_is_rejected()
   CHECK(thrown);
 }
 
+// A fan: every tetrahedron shares one vertex (an off-centre point inside a
+// cube whose faces are split into 2 * 40 * 40 triangles each), so every
+// chunk of elements shares a vertex with every other and the chunk colouring
+// needs more than its 64 colours at a time.
+static Lattice cube_fan(int n)
+{
+  Lattice m;
+  m.points.push_back({0.21, -0.13, 0.08});
+  // Surface grid points, shared by the faces that meet at an edge of the cube.
+  std::map<std::array<int, 3>, int> index;
+  auto point = [&](std::array<int, 3> g) {
+    auto it = index.find(g);
+    if(it != index.end()) return it->second;
+    m.points.push_back({-1 + 2.0 * g[0] / n, -1 + 2.0 * g[1] / n, -1 + 2.0 * g[2] / n});
+    return index[g] = int(m.points.size()) - 1;
+  };
+  for(int axis = 0; axis < 3; ++axis)
+    for(int side : {0, n})
+    {
+      auto at = [&](int i, int j) {
+        std::array<int, 3> g;
+        g[axis] = side;
+        g[(axis + 1) % 3] = i;
+        g[(axis + 2) % 3] = j;
+        return point(g);
+      };
+      for(int i = 0; i < n; ++i)
+        for(int j = 0; j < n; ++j)
+          for(const std::array<int, 3>& t : {std::array<int, 3>{at(i, j), at(i + 1, j), at(i + 1, j + 1)},
+                                             std::array<int, 3>{at(i, j), at(i + 1, j + 1), at(i, j + 1)}})
+          {
+            std::array<int, 4> tet = {0, t[0], t[1], t[2]};
+            Vec3 x[4];
+            for(int k = 0; k < 4; ++k) x[k] = m.points[tet[k]];
+            if(Tetrahedron_element::signed_measure(x) < 0) std::swap(tet[2], tet[3]);
+            m.tets.push_back(tet);
+          }
+    }
+  return m;
+}
+
+static void test_many_colours()
+{
+  Lattice a = cube_fan(40), b = a;
+  CHECK(a.tets.size() == 19200); // 75 chunks of 256, all sharing vertex 0
+#ifdef CGAL_LINKED_WITH_TBB
+  {
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    VMO::optimize_tetrahedral_mesh(a.points, a.tets, VMO::parameters::fixed_boundary(true).number_of_iterations(5));
+  }
+  {
+    tbb::global_control two(tbb::global_control::max_allowed_parallelism, 2);
+    VMO::optimize_tetrahedral_mesh(b.points, b.tets, VMO::parameters::fixed_boundary(true).number_of_iterations(5));
+  }
+  CHECK(a.points == b.points);
+#else
+  VMO::optimize_tetrahedral_mesh(a.points, a.tets, VMO::parameters::fixed_boundary(true).number_of_iterations(5));
+#endif
+  CHECK(count_invalid(a) == 0);
+  // The one free vertex moves towards the centre, where the fan is best.
+  const double r2 = a.points[0][0] * a.points[0][0] + a.points[0][1] * a.points[0][1] + a.points[0][2] * a.points[0][2];
+  CHECK_MSG(r2 < 0.5 * (0.21 * 0.21 + 0.13 * 0.13 + 0.08 * 0.08), "the fan's centre did not move inwards (r^2 = %.3g)", r2);
+}
+
 static void test_threads_do_not_change_the_result()
 {
 #ifdef CGAL_LINKED_WITH_TBB
@@ -1155,6 +1219,7 @@ int main()
   test_parameter_orders();
   test_bad_input_is_rejected();
   test_threads_do_not_change_the_result();
+  test_many_colours();
   test_triangle_energy_basics();
   test_triangle_derivatives_against_finite_differences();
   test_triangle_max_step();

@@ -682,9 +682,10 @@ private:
         if(vertex_mark_[v]) changed.push_back(v);
       std::sort(changed.begin(), changed.end());
     }
-    // Vertices whose mark was not cleared keep it; clear them for the next user.
-    std::fill(vertex_mark_.begin(), vertex_mark_.end(), 0);
-    peak_star_bytes_ = (std::max)(peak_star_bytes_, sizeof(std::uint32_t) * (active.capacity() + candidates.capacity() + changed.capacity()));
+    // Every mark is clear again: a vertex whose step changed is a candidate
+    // of the next round, which clears it (the last round changes none).
+    peak_star_bytes_ = (std::max)(peak_star_bytes_, star_bytes() + sizeof(std::uint32_t) * (active.capacity() +
+                                                                  candidates.capacity() + changed.capacity()));
     release_stars();
   }
 
@@ -775,7 +776,7 @@ private:
     }, 1);
     auto slot = [&](std::uint32_t v) { return star_slot(v); };
     star_offsets_.assign(star_vertices_.size() + 1, 0);
-    std::size_t touching_bytes = words * (sizeof(std::uint64_t) + sizeof(std::uint32_t));
+    std::size_t touching_bytes = 0;
     for(const auto& list : touching)
     {
       touching_bytes += list.capacity() * sizeof(std::uint32_t);
@@ -793,8 +794,14 @@ private:
           const std::uint32_t v = elements_[e][k];
           if(is_listed(v)) star_entries_[fill[slot(v)]++] = e * K + std::uint32_t(k);
         }
-    peak_star_bytes_ = (std::max)(peak_star_bytes_, touching_bytes + sizeof(std::uint32_t) * (star_vertices_.capacity() +
-                                                      star_offsets_.capacity() + star_entries_.capacity() + fill.capacity()));
+    peak_star_bytes_ = (std::max)(peak_star_bytes_, touching_bytes + star_bytes() + fill.capacity() * sizeof(std::uint32_t));
+  }
+  // Bytes the listed stars hold.
+  std::size_t star_bytes() const
+  {
+    return sizeof(std::uint32_t) * (star_vertices_.capacity() + star_offsets_.capacity() + star_entries_.capacity() +
+                                    star_rank_.capacity()) +
+           sizeof(std::uint64_t) * star_listed_.capacity();
   }
   // Makes sure the stars of `vertices` (sorted) are listed, keeping those
   // listed already.
@@ -885,6 +892,8 @@ private:
       build_stars(std::move(vertices));
     }
     std::vector<std::uint8_t> blocked(x_.size(), 0), improved(targets.size(), 0), tried(targets.size(), 0), success;
+    peak_star_bytes_ = (std::max)(peak_star_bytes_, star_bytes() + blocked.capacity() + 2 * targets.capacity() +
+                                                        sizeof(targets[0]) * targets.capacity());
     std::vector<std::uint32_t> chosen, owner;
     for(int round = 0; round < (opt_.polish_search ? K : 1); ++round)
     {

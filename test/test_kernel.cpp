@@ -165,6 +165,16 @@ static void test_powered_derivatives_against_finite_differences()
                         c_max != a_max;
     }
     {
+      // Step control's fused guard and polishing tests give the generic ones' answers.
+      const double bounds[4] = {std::cos(uniform(0.0, 0.6)), std::cos(uniform(2.5, 3.1)), std::cos(uniform(0.0, 0.6)),
+                                std::cos(uniform(2.5, 3.1))};
+      int fused_mark = -1, generic_mark = -1;
+      const bool fused = Tetrahedron_element::guard_and_polish_tests(x, bounds[0], bounds[1], bounds[2], bounds[3], fused_mark);
+      const bool generic = Powered_energy<Tetrahedron_element>::guard_and_polish_tests(x, bounds[0], bounds[1], bounds[2],
+                                                                                        bounds[3], generic_mark);
+      measure_differs = measure_differs || fused != generic || fused_mark != generic_mark;
+    }
+    {
       // The kernel's all-vertices version against the one-vertex one.
       Vec3 g_all[4];
       Sym3 H_all[4];
@@ -203,7 +213,7 @@ static void test_powered_derivatives_against_finite_differences()
   CHECK_MSG(worst_value < 1e-12, "powered energy off by %.3g", worst_value);
   CHECK_MSG(worst_fused < 1e-11, "fused tetrahedron derivatives differ from the generic ones by %.3g", worst_fused);
   CHECK_MSG(worst_all < 1e-11, "all-vertex tetrahedron derivatives differ from the one-vertex ones by %.3g", worst_all);
-  CHECK_MSG(!measure_differs, "the tetrahedron's measure_element differs from its separate measures");
+  CHECK_MSG(!measure_differs, "the tetrahedron's measure_element or guard_and_polish_tests differs from the separate calls");
   CHECK_MSG(worst_gradient < 1e-5, "worst relative powered gradient error %.3g", worst_gradient);
   CHECK_MSG(worst_hessian < 1e-5, "worst relative powered Hessian error %.3g", worst_hessian);
 }

@@ -71,6 +71,23 @@ struct Powered_energy
     if(angles) E::angle_cosine_extremes(x, c_min, c_max);
   }
 
+  // Step control's tests of an element at its moved position x: whether it
+  // breaks the guard's bounds (cosines; -2 and 2 for none), and, in
+  // `polish_mark`, what polishing's selection would find there (1: an angle
+  // below the bound `low`, 2: above `high`, 3: both, 0: neither).
+  static bool guard_and_polish_tests(const Vec3* x, double guard_min, double guard_max, double low, double high,
+                                     int& polish_mark)
+  {
+    polish_mark = 0;
+    if(E::violates_angle_bounds(x, low, high))
+    {
+      double c_min, c_max;
+      E::angle_cosine_extremes(x, c_min, c_max);
+      polish_mark = (c_min > low ? 1 : 0) + (c_max < high ? 2 : 0);
+    }
+    return E::violates_angle_bounds(x, guard_min, guard_max);
+  }
+
   // The same for every vertex of the element at once: g[k] and H[k] are set
   // to the derivatives with respect to local vertex k. Element kinds with
   // shared terms (the tetrahedron) supply a faster one.

@@ -208,6 +208,7 @@ public:
     if(opt_.mu < 1) vertex_size_.assign(n, 0.0);
     element_scratch_.assign(elements_.size(), 1.0f);
     vertex_mark_.assign(n, 0);
+    if(opt_.polish_worst && opt_.direction == Direction_rule::NEWTON) move_mark_.assign(n_energy_, unknown_mark);
     peak_star_bytes_ = 0;
     if(boundary_ && !boundary_->caps.empty())
     {
@@ -262,6 +263,7 @@ public:
     std::vector<double>().swap(vertex_size_);
     std::vector<float>().swap(element_scratch_);
     std::vector<std::uint8_t>().swap(vertex_mark_);
+    std::vector<std::uint8_t>().swap(move_mark_);
     std::vector<std::uint8_t>().swap(is_cap_);
     std::vector<double>().swap(cap_cos_);
     return result;
@@ -272,6 +274,7 @@ public:
   {
     return x_.size() * (sizeof(Vec3) + sizeof(Sym3) + sizeof(float) + 1 + (o.mu < 1 ? sizeof(double) : 0)) +
            elements_.size() * sizeof(float) + (chunks_by_colour_.size() + colour_offsets_.size()) * sizeof(std::uint32_t) +
+           (o.polish_worst && o.direction == Direction_rule::NEWTON ? n_energy_ : 0) +
            peak_star_bytes_;
   }
 
@@ -582,6 +585,7 @@ private:
       if(!boundary_->on_geometry[v] || (d[0] == 0 && d[1] == 0 && d[2] == 0)) return;
       const Vec3 target = boundary_->project(std::uint32_t(v), x_[v] + d, projected_frame[v]);
       d = target - x_[v];
+      vertex_mark_[v] |= stale_bit;
     });
     for(;;)
     {
@@ -602,7 +606,11 @@ private:
       if(refusing == 0) break;
       for_each_element_by_colour([&](std::size_t e) {
         if(element_scratch_[e] == 0.0f)
-          for(std::uint32_t v : elements_[e]) direction_[v] = Vec3{0, 0, 0};
+          for(std::uint32_t v : elements_[e])
+          {
+            direction_[v] = Vec3{0, 0, 0};
+            vertex_mark_[v] |= stale_bit;
+          }
       });
     }
     parallel_for_each_index(x_.size(), [&](std::size_t v) {
@@ -621,19 +629,24 @@ private:
   void control_steps()
   {
     const int scaling_rounds = 12;
-    // Round 0 looks at every element with a moving vertex.
+    // Round 0 looks at every element with a moving vertex, and notes what
+    // polishing's selection will find there (move_mark_).
+    std::fill(vertex_mark_.begin(), vertex_mark_.end(), 0);
+    double polish_low = 2, polish_high = -2;
+    if(!move_mark_.empty()) polish_thresholds(polish_low, polish_high);
     parallel_for_each_index(elements_.size(), [&](std::size_t e) {
-      element_scratch_[e] = has_moving_vertex(e) ? step_scale(e) : 1.0f;
+      if(e < move_mark_.size()) move_mark_[e] = unknown_mark;
+      element_scratch_[e] = has_moving_vertex(e) ? step_scale(e, polish_low, polish_high) : 1.0f;
     });
     for_each_element_by_colour([&](std::size_t e) {
       const float scale = element_scratch_[e];
       if(scale < 1.0f)
         for(std::uint32_t v : elements_[e]) vertex_scale_[v] = (std::min)(vertex_scale_[v], scale);
     });
-    parallel_for_each_index(x_.size(), [&](std::size_t v) { vertex_mark_[v] = rescale(v, false); });
+    parallel_for_each_index(x_.size(), [&](std::size_t v) { vertex_mark_[v] = rescale(v, false) ? changed_bit | stale_bit : 0; });
     std::vector<std::uint32_t> changed;
     for(std::size_t v = 0; v < x_.size(); ++v)
-      if(vertex_mark_[v]) changed.push_back(std::uint32_t(v));
+      if(vertex_mark_[v] & changed_bit) changed.push_back(std::uint32_t(v));
     if(changed.empty()) return;
     std::fill(element_scratch_.begin(), element_scratch_.end(), 1.0f);
     // Later rounds look only at the elements around the vertices whose step
@@ -659,7 +672,6 @@ private:
         const std::uint32_t e = active[i];
         element_scratch_[e] = has_moving_vertex(e) ? step_scale(e) : 1.0f;
       });
-      // Bit 2 marks a vertex already listed.
       candidates.clear();
       for(std::uint32_t e : active)
       {
@@ -667,23 +679,24 @@ private:
         for(std::uint32_t v : elements_[e])
         {
           vertex_scale_[v] = (std::min)(vertex_scale_[v], scale);
-          if(vertex_mark_[v] & 2) continue;
-          vertex_mark_[v] |= 2;
+          if(vertex_mark_[v] & listed_bit) continue;
+          vertex_mark_[v] |= listed_bit;
           candidates.push_back(v);
         }
         element_scratch_[e] = 1.0f;
       }
       parallel_for_each_index(candidates.size(), [&](std::size_t i) {
         const std::uint32_t v = candidates[i];
-        vertex_mark_[v] = rescale(v, last);
+        const std::uint8_t stale = vertex_mark_[v] & stale_bit;
+        vertex_mark_[v] = rescale(v, last) ? changed_bit | stale_bit : stale;
       });
       changed.clear();
       for(std::uint32_t v : candidates)
-        if(vertex_mark_[v]) changed.push_back(v);
+        if(vertex_mark_[v] & changed_bit) changed.push_back(v);
       std::sort(changed.begin(), changed.end());
     }
-    // Every mark is clear again: a vertex whose step changed is a candidate
-    // of the next round, which clears it (the last round changes none).
+    // Only stale bits are left: a vertex whose step changed is a candidate
+    // of the next round, which clears its other bits (the last round changes none).
     peak_star_bytes_ = (std::max)(peak_star_bytes_, star_bytes() + sizeof(std::uint32_t) * (active.capacity() +
                                                                   candidates.capacity() + changed.capacity()));
     release_stars();
@@ -704,7 +717,9 @@ private:
 
   // The scale element e asks of its vertices' steps: 1 if the full move
   // keeps it valid (and within the guard), else a smaller factor.
-  float step_scale(std::size_t e) const
+  // In round 0 (thresholds given), an element that accepts the full move
+  // also records polishing's mark for its moved position in move_mark_.
+  float step_scale(std::size_t e, double polish_low = 2, double polish_high = -2)
   {
     Vec3 p[L], d[L];
     gather(e, p);
@@ -719,6 +734,16 @@ private:
     Vec3 q[L];
     for(int k = 0; k < L; ++k) q[k] = p[k] + d[k];
     if(!valid_at(e, q, Element::signed_measure(q))) return 0.5f;
+    if(e < move_mark_.size() && polish_low <= 1)
+    {
+      double c_min, c_max;
+      guard_bounds(e, c_min, c_max);
+      int mark = 0;
+      const bool breaks_guard = Element::guard_and_polish_tests(q, c_min, c_max, polish_low, polish_high, mark);
+      if(opt_.worst_element_guard && breaks_guard) return 0.5f;
+      move_mark_[e] = std::uint8_t(mark);
+      return 1.0f;
+    }
     return violates_guard(e, q) ? 0.5f : 1.0f;
   }
 
@@ -821,6 +846,18 @@ private:
     std::vector<std::uint32_t>().swap(star_rank_);
   }
 
+  // Polishing's targets: elements under 15 degrees or over 165, or within 3
+  // degrees of the worst one when the whole mesh is better than that
+  // (surfaces often are); as cosines.
+  void polish_thresholds(double& cos_low, double& cos_high) const
+  {
+    const double pi = 3.14159265358979323846, degree = pi / 180;
+    const double worst_min = std::acos((std::min)(1.0, (std::max)(-1.0, worst_.cos_min_angle)));
+    const double worst_max = std::acos((std::min)(1.0, (std::max)(-1.0, worst_.cos_max_angle)));
+    cos_low = std::cos((std::max)(15.0 * degree, worst_min + 3.0 * degree));
+    cos_high = std::cos((std::min)(165.0 * degree, worst_max - 3.0 * degree));
+  }
+
   // The sum of element energies trades a few bad elements for many good ones.
   // After each concurrent move, the movable vertices of the worst elements
   // take a few Newton steps on a steep local energy (exponent 8, close to the
@@ -831,18 +868,25 @@ private:
   // they move in parallel and the result does not depend on the thread count.
   void polish_worst_elements(int iteration)
   {
-    const double pi = 3.14159265358979323846, degree = pi / 180;
-    // Elements under 15 degrees or over 165, or within 3 degrees of the
-    // worst one when the whole mesh is better than that (surfaces often are).
-    const double worst_min = std::acos((std::min)(1.0, (std::max)(-1.0, worst_.cos_min_angle)));
-    const double worst_max = std::acos((std::min)(1.0, (std::max)(-1.0, worst_.cos_max_angle)));
-    const double cos_low = std::cos((std::max)(15.0 * degree, worst_min + 3.0 * degree));
-    const double cos_high = std::cos((std::min)(165.0 * degree, worst_max - 3.0 * degree));
+    double cos_low, cos_high;
+    polish_thresholds(cos_low, cos_high);
     // The scratch floats are free here: 1 marks a small angle, 2 a large one,
-    // 3 both. The division-free test passes most elements.
+    // 3 both. Step control found most marks already (move_mark_) where no
+    // vertex's step changed after its first round; the division-free test
+    // passes most of the others.
     parallel_for_each_index(n_energy_, [&](std::size_t e) {
       element_scratch_[e] = 0.0f;
       if(!is_movable(e)) return;
+      if(move_mark_[e] != unknown_mark)
+      {
+        bool stale = false;
+        for(std::uint32_t v : elements_[e]) stale = stale || (vertex_mark_[v] & stale_bit);
+        if(!stale)
+        {
+          element_scratch_[e] = float(move_mark_[e]);
+          return;
+        }
+      }
       Vec3 p[L];
       gather(e, p);
       if(!Element::violates_angle_bounds(p, cos_low, cos_high)) return;
@@ -1346,8 +1390,15 @@ private:
   // control_steps() the scale each element proposes, project_boundary_moves()
   // and polish_worst_elements() marks.
   std::vector<float> element_scratch_;
-  // Per vertex: its step changed (step control), it has a star (polishing).
+  // Per vertex, from step control to polishing: its step changed in this
+  // round, it is listed for rescaling, its step changed after round 0 or was
+  // projected (so move_mark_ is stale around it).
   std::vector<std::uint8_t> vertex_mark_;
+  static constexpr std::uint8_t changed_bit = 1, listed_bit = 2, stale_bit = 4;
+  // Per energy element, when polishing runs: its polishing mark at the
+  // position step control's round 0 tried (unknown_mark if none).
+  std::vector<std::uint8_t> move_mark_;
+  static constexpr std::uint8_t unknown_mark = 4;
   // The elements around the vertices polishing works on, as element * K +
   // local index in element order, alive during polish_worst_elements() only.
   std::vector<std::uint32_t> star_vertices_, star_offsets_, star_entries_;

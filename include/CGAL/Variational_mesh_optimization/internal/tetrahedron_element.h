@@ -381,6 +381,10 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
   {
     Vec3 N[4];
     face_normals(x, N);
+    return violates_angle_bounds_from_normals(N, cos_of_min_bound, cos_of_max_bound);
+  }
+  static bool violates_angle_bounds_from_normals(const Vec3* N, double cos_of_min_bound, double cos_of_max_bound)
+  {
     double nn[4];
     for(int k = 0; k < 4; ++k) nn[k] = squared_length(N[k]);
     const double b1 = cos_of_min_bound * std::abs(cos_of_min_bound);
@@ -394,6 +398,37 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
         if(signed_square > b1 * m || signed_square < b2 * m) return true;
       }
     return false;
+  }
+
+  // Powered_energy::guard_and_polish_tests on one set of face normals (the
+  // same answers).
+  static bool guard_and_polish_tests(const Vec3* x, double guard_min, double guard_max, double low, double high,
+                                     int& polish_mark)
+  {
+    Vec3 N[4];
+    face_normals(x, N);
+    double nn[4];
+    for(int k = 0; k < 4; ++k) nn[k] = squared_length(N[k]);
+    // violates_angle_bounds' test, for both pairs of bounds in one loop.
+    const double g1 = guard_min * std::abs(guard_min), g2 = guard_max * std::abs(guard_max);
+    const double p1 = low * std::abs(low), p2 = high * std::abs(high);
+    bool breaks_guard = false, outside = false;
+    for(int i = 0; i < 4; ++i)
+      for(int j = i + 1; j < 4; ++j)
+      {
+        const double a = -dot(N[i], N[j]), m = nn[i] * nn[j];
+        const double signed_square = a * std::abs(a);
+        breaks_guard = breaks_guard || signed_square > g1 * m || signed_square < g2 * m;
+        outside = outside || signed_square > p1 * m || signed_square < p2 * m;
+      }
+    polish_mark = 0;
+    if(outside)
+    {
+      double c_min, c_max;
+      angle_cosine_extremes_from_normals(N, c_min, c_max);
+      polish_mark = (c_min > low ? 1 : 0) + (c_max < high ? 2 : 0);
+    }
+    return breaks_guard;
   }
 
   // CGAL's exact orientation predicate: the final word on validity.

@@ -158,6 +158,8 @@ static void test_powered_derivatives_against_finite_differences()
       // The kernel's per-iteration measure of an element gives the separate calls' numbers.
       double scale, energy, c_min, c_max, a_min, a_max;
       Tetrahedron_element::measure_element(x, mu, nu, p, true, scale, energy, c_min, c_max);
+      c_min = Tetrahedron_element::cosine_of_key(c_min);
+      c_max = Tetrahedron_element::cosine_of_key(c_max);
       Tetrahedron_element::angle_cosine_extremes(x, a_min, a_max);
       const double separate_scale = Tetrahedron_element::shape_scale(x);
       measure_differs = measure_differs || scale != separate_scale ||

@@ -60,15 +60,18 @@ struct Powered_energy
   }
 
   // What the kernel measures of an element each iteration: its shape scale,
-  // its powered energy and, with `angles`, the cosines of its extreme
-  // angles. Element kinds whose three share terms (the tetrahedron) supply a
-  // faster one that gives the same numbers.
+  // its powered energy and, with `angles`, keys of its extreme angles: a
+  // function of the cosine that increases with it, E::cosine_of_key turns a
+  // key back into the cosine (here the key is the cosine). Element kinds
+  // whose three share terms (the tetrahedron) supply a faster one that gives
+  // the same numbers.
+  static double cosine_of_key(double key) { return key; }
   static void measure_element(const Vec3* x, double mu, double size, double p, bool angles, double& scale,
-                              double& energy, double& c_min, double& c_max)
+                              double& energy, double& key_min, double& key_max)
   {
     scale = E::shape_scale(x);
     energy = powered_energy(x, mu, size, p, scale);
-    if(angles) E::angle_cosine_extremes(x, c_min, c_max);
+    if(angles) E::angle_cosine_extremes(x, key_min, key_max);
   }
 
   // Step control's tests of an element at its moved position x: whether it

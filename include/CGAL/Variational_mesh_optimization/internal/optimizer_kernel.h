@@ -1330,13 +1330,15 @@ private:
         Vec3 p[L];
         gather(e, p);
         const bool movable = is_movable(e);
-        double scale, c_min = -2, c_max = 2;
-        Element::measure_element(p, opt_.mu, ideal_size(e), opt_.exponent, movable, scale, r.energy, c_min, c_max);
+        double scale, key_min = -2, key_max = 2;
+        Element::measure_element(p, opt_.mu, ideal_size(e), opt_.exponent, movable, scale, r.energy, key_min, key_max);
         element_scratch_[e] = float(scale);
+        // The reduction runs on the element's angle keys (monotone in the
+        // cosines), turned into cosines once at the end.
         if(movable)
         {
-          r.cos_min_angle = c_min;
-          r.cos_max_angle = c_max;
+          r.cos_min_angle = key_min;
+          r.cos_max_angle = key_max;
           if(is_cap_.empty() || !is_cap_[e])
           {
             r.guard_cos_min_angle = r.cos_min_angle;
@@ -1354,7 +1356,13 @@ private:
         r.guard_cos_max_angle = (std::min)(a.guard_cos_max_angle, b.guard_cos_max_angle);
         return r;
       });
-    worst_ = s;
+    // Keys back to cosines; -2 and 2 (no movable element) stay.
+    auto cosine = [](double key) { return key < -1.5 || key > 1.5 ? key : Element::cosine_of_key(key); };
+    worst_.energy = s.energy;
+    worst_.cos_min_angle = cosine(s.cos_min_angle);
+    worst_.cos_max_angle = cosine(s.cos_max_angle);
+    worst_.guard_cos_min_angle = cosine(s.guard_cos_min_angle);
+    worst_.guard_cos_max_angle = cosine(s.guard_cos_max_angle);
     if(!is_cap_.empty())
       parallel_for_each_index(boundary_->caps.size(), [&](std::size_t i) {
         Vec3 p[L];
@@ -1363,10 +1371,10 @@ private:
       });
     Iteration_report report;
     report.iteration = iteration;
-    report.energy = s.energy;
+    report.energy = worst_.energy;
     const double rad = 180.0 / 3.14159265358979323846;
-    report.min_angle = s.cos_min_angle < -1.5 ? 0 : std::acos((std::min)(1.0, s.cos_min_angle)) * rad;
-    report.max_angle = s.cos_max_angle > 1.5 ? 180 : std::acos((std::max)(-1.0, s.cos_max_angle)) * rad;
+    report.min_angle = worst_.cos_min_angle < -1.5 ? 0 : std::acos((std::min)(1.0, worst_.cos_min_angle)) * rad;
+    report.max_angle = worst_.cos_max_angle > 1.5 ? 180 : std::acos((std::max)(-1.0, worst_.cos_max_angle)) * rad;
     return report;
   }
 

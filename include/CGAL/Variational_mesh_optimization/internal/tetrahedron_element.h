@@ -315,6 +315,16 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
   }
   static void angle_cosine_extremes_from_normals(const Vec3* N, double& cos_of_min_angle, double& cos_of_max_angle)
   {
+    angle_key_extremes_from_normals(N, cos_of_min_angle, cos_of_max_angle);
+    cos_of_min_angle = cosine_of_key(cos_of_min_angle);
+    cos_of_max_angle = cosine_of_key(cos_of_max_angle);
+  }
+  // The extremes as keys c |c|: the kernel reduces keys over the mesh and
+  // takes the two square roots once (the root is monotone and correctly
+  // rounded, so the root of the largest key is the largest root).
+  static double cosine_of_key(double key) { return key >= 0 ? std::sqrt(key) : -std::sqrt(-key); }
+  static void angle_key_extremes_from_normals(const Vec3* N, double& key_of_min_angle, double& key_of_max_angle)
+  {
     double nn[4];
     for(int k = 0; k < 4; ++k) nn[k] = squared_length(N[k]);
     double hi_num = -1, hi_den = 1, lo_num = 1, lo_den = 1;
@@ -326,15 +336,14 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
         if(num * hi_den > hi_num * den) { hi_num = num; hi_den = den; }
         if(num * lo_den < lo_num * den) { lo_num = num; lo_den = den; }
       }
-    const double hi = hi_num / hi_den, lo = lo_num / lo_den;
-    cos_of_min_angle = hi >= 0 ? std::sqrt(hi) : -std::sqrt(-hi);
-    cos_of_max_angle = lo >= 0 ? std::sqrt(lo) : -std::sqrt(-lo);
+    key_of_min_angle = hi_num / hi_den;
+    key_of_max_angle = lo_num / lo_den;
   }
 
   // Powered_energy::measure_element with the face normals computed once:
   // V = e1 . N1 is signed_measure's arithmetic, so the numbers are the same.
   static void measure_element(const Vec3* x, double mu, double nu, double p, bool angles, double& scale,
-                              double& energy, double& c_min, double& c_max)
+                              double& energy, double& key_min, double& key_max)
   {
     Vec3 N[4];
     face_normals(x, N);
@@ -349,7 +358,7 @@ struct Tetrahedron_element : Powered_energy<Tetrahedron_element>
       if(mu < 1) e += (1 - mu) * (V / nu + nu / V);
     }
     energy = power(e / ideal_energy(mu), p);
-    if(angles) angle_cosine_extremes_from_normals(N, c_min, c_max);
+    if(angles) angle_key_extremes_from_normals(N, key_min, key_max);
   }
 
   // The local vertices (a, b) of the edge with the largest dihedral angle:

@@ -186,6 +186,14 @@ if [ -n "$data" ] && [ -f "$data/meshes/hand.off" ]; then
   if "$vmo" mesh "$data/meshes/hand.off" -o hand.mesh --size 0.1 > out.txt 2> err.txt && "$vmo" quality hand.mesh > /dev/null; then ok; else bad "mesh: $(cat err.txt)"; fi
   if "$vmo" mesh "$data/meshes/hand.off" -o hand-tetgen.mesh --size 0.1 --tetgen > out.txt 2> err.txt && "$vmo" quality hand-tetgen.mesh > /dev/null; then ok; else bad "mesh --tetgen: $(cat err.txt)"; fi
   if "$vmo" optimize hand.mesh -o hand-opt.mesh > /dev/null 2> err.txt; then ok; else bad "optimize hand: $(cat err.txt)"; fi
+  # The demo's mesh (about 10K tetrahedra): the same output on 1 and 2
+  # threads, with projection, the volume budget and polishing's joint and
+  # random pair moves (which this mesh exercises) in play.
+  if "$vmo" mesh "$data/meshes/hand.off" -o hand-default.mesh > out.txt 2> err.txt &&
+     "$vmo" optimize hand-default.mesh -o hand-1.mesh --threads 1 > /dev/null 2>> err.txt &&
+     "$vmo" optimize hand-default.mesh -o hand-2.mesh --threads 2 > /dev/null 2>> err.txt; then
+    if cmp -s hand-1.mesh hand-2.mesh; then ok; else bad "optimize hand: 1 and 2 threads differ"; fi
+  else bad "optimize hand on 1 and 2 threads: $(cat err.txt)"; fi
   # A mesh with features: Edges and Corners come out of vmo mesh --features
   # and steer vmo optimize (corners stay, curve vertices slide along curves).
   if "$vmo" mesh "$data/meshes/fandisk.off" -o fandisk.mesh --features > out.txt 2> err.txt &&

@@ -18,6 +18,10 @@
 #include <CGAL/Variational_mesh_optimization/tetrahedral_mesh_quality.h>
 #include <CGAL/variational_optimize_mesh_3.h>
 
+#ifdef CGAL_LINKED_WITH_TBB
+#include <tbb/global_control.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -263,6 +267,16 @@ static void test_sliding_boundary(const VMO::IO::Medit_mesh& raw, double diagona
   VMO::optimize_tetrahedral_mesh(fixed, raw.tetrahedra, CGAL::parameters::number_of_iterations(10));
   const auto r = VMO::optimize_tetrahedral_mesh(sliding, raw.tetrahedra,
                                                 VMO::parameters::fixed_boundary(false).number_of_iterations(10));
+#ifdef CGAL_LINKED_WITH_TBB
+  {
+    // One thread gives the same mesh: projection, the volume budget and
+    // polishing's joint moves (its random searches are seeded by their edge).
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    auto single = raw.vertices;
+    VMO::optimize_tetrahedral_mesh(single, raw.tetrahedra, VMO::parameters::fixed_boundary(false).number_of_iterations(10));
+    CHECK_MSG(single == sliding, "the sliding run on a raw Mesh_3 mesh differs between 1 and 2 threads");
+  }
+#endif
   const auto q_raw = VMO::tetrahedral_mesh_quality(raw.vertices, raw.tetrahedra);
   const auto q_fixed = VMO::tetrahedral_mesh_quality(fixed, raw.tetrahedra);
   const auto q_slide = VMO::tetrahedral_mesh_quality(sliding, raw.tetrahedra);

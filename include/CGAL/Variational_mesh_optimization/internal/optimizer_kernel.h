@@ -926,6 +926,9 @@ private:
     // a target's vertices cannot move together (they share it), and the
     // first one is often one that cannot help.
     if(targets.empty()) return;
+    std::size_t second_kind = targets.size(); // index of the first target of the second kind
+    for(std::size_t t = 1; t < targets.size(); ++t)
+      if(targets[t].second != targets[0].second) { second_kind = t; break; }
     {
       std::vector<std::uint32_t> vertices;
       for(const auto& target : targets)
@@ -993,7 +996,8 @@ private:
           for(std::uint32_t w : elements_[entry / K]) blocked[w] = 1;
     }
     parallel_for_each_index(edges.size(), [&](std::size_t i) {
-      polish_edge(edges[i].first, edges[i].second, targets[owner[i]].second);
+      const std::size_t t = owner[i], rank = t < second_kind ? t : t - second_kind;
+      polish_edge(edges[i].first, edges[i].second, targets[t].second, rank < random_search_targets);
     }, 1);
     release_stars();
   }
@@ -1096,8 +1100,10 @@ private:
   // A compass search for a and b moved by the same displacement, in the
   // motion space of the more constrained one (both then go back onto their
   // geometry), accepted on the union of their stars as improves_star
-  // accepts a single move. True if they moved.
-  bool polish_edge(std::uint32_t a, std::uint32_t b, bool largest)
+  // accepts a single move. When that fails, both slide on the boundary and
+  // `may_search` (one of the worst targets), a search with independent
+  // random directions for the two ends (polish_edge_randomly). True if they moved.
+  bool polish_edge(std::uint32_t a, std::uint32_t b, bool largest, bool may_search)
   {
     double c_min, c_max;
     if(!pair_quality(a, b, c_min, c_max, false, 2, -2)) return false;
@@ -1143,24 +1149,99 @@ private:
           if(on_geometry[k]) y[k] = boundary_->project(v, y[k], frame[k]);
           x_[v] = y[k];
         }
-        double lo = 0, hi = 0;
-        const bool changed = !(y[0] == from[0] && y[1] == from[1]);
-        found = changed && (largest ? pair_quality(a, b, lo, hi, true, std::nextafter(c_min, 2.0), std::nextafter(c_max, 2.0)) && hi > c_max
-                                    : pair_quality(a, b, lo, hi, true, c_min, (std::min)(c_max, worst_.cos_max_angle)));
-        if(!found)
-        {
-          x_[a] = from[0];
-          x_[b] = from[1];
-          continue;
-        }
-        c_min = lo;
-        c_max = hi;
+        found = keep_pair_move(ends, from, y, frame, on_geometry, largest, c_min, c_max);
+      }
+      if(!found) radius *= 0.5;
+      moved = moved || found;
+    }
+    if(!moved && may_search && on_geometry[0] && on_geometry[1]) moved = polish_edge_randomly(a, b, largest);
+    return moved;
+  }
+
+  // The two ends of an edge were moved from `from` to `y` (in place): keeps
+  // the move if the union of their stars accepts it by improves_star's rule
+  // (c_min, c_max, the pair's worst angles, are then updated, and the new
+  // frames of the ends on their geometry recorded), else puts them back.
+  bool keep_pair_move(const std::uint32_t* ends, const Vec3* from, const Vec3* y, const Vec3* frame,
+                      const bool* on_geometry, bool largest, double& c_min, double& c_max)
+  {
+    const std::uint32_t a = ends[0], b = ends[1];
+    double lo = 0, hi = 0;
+    const bool found = !(y[0] == from[0] && y[1] == from[1]) &&
+                       (largest ? pair_quality(a, b, lo, hi, true, std::nextafter(c_min, 2.0), std::nextafter(c_max, 2.0)) && hi > c_max
+                                : pair_quality(a, b, lo, hi, true, c_min, (std::min)(c_max, worst_.cos_max_angle)));
+    if(!found)
+    {
+      x_[a] = from[0];
+      x_[b] = from[1];
+      return false;
+    }
+    c_min = lo;
+    c_max = hi;
+    for(int k = 0; k < 2; ++k)
+      if(on_geometry[k])
+      {
+        boundary_->frames[ends[k]] = frame[k];
+        if(boundary_->accept) boundary_->accept(ends[k]);
+      }
+    return true;
+  }
+
+  // The worst targets of each kind whose edge may get the random search.
+  static constexpr std::size_t random_search_targets = 4;
+
+  // Both ends of the edge (a, b) slide on the boundary, each in a direction
+  // of its own: up to 64 pseudo-random pairs of directions per radius,
+  // the first that improves is taken, the radius halves when none does
+  // (from half the edge's length to 1/256 of it). The worst element of a
+  // mesh often is a sliver or cap lying across the surface whose max angle is
+  // a kink of the pair's objective: no single-vertex move and no compass
+  // direction shared by both ends lowers it, while pairs of directions do
+  // (Table 1's hand-100K: 164.4 -> 162.2 degrees). The generator is seeded
+  // by the edge, so the result does not depend on the threads.
+  bool polish_edge_randomly(std::uint32_t a, std::uint32_t b, bool largest)
+  {
+    double c_min, c_max;
+    if(!pair_quality(a, b, c_min, c_max, false, 2, -2)) return false;
+    const std::uint32_t ends[2] = {a, b};
+    Vec3 t1[2], t2[2];
+    for(int k = 0; k < 2; ++k)
+      if(motion_[ends[k]] == 2) tangent_basis(boundary_->frames[ends[k]], t1[k], t2[k]);
+    std::uint64_t state = ((std::uint64_t(a) << 32) | b) * 0x9E3779B97F4A7C15ULL + 1;
+    auto uniform = [&state] {
+      state ^= state << 13;
+      state ^= state >> 7;
+      state ^= state << 17;
+      return double(state >> 11) * (1.0 / 9007199254740992.0);
+    };
+    bool moved = false;
+    double radius = 0.5 * std::sqrt(squared_length(x_[b] - x_[a]));
+    const double smallest = radius / 256;
+    for(int round = 0; round < 400 && radius >= smallest; ++round)
+    {
+      bool found = false;
+      for(int trial = 0; trial < 64 && !found; ++trial)
+      {
+        Vec3 from[2], y[2], frame[2];
         for(int k = 0; k < 2; ++k)
-          if(on_geometry[k])
+        {
+          const std::uint32_t v = ends[k];
+          // A uniform direction in the vertex's motion space.
+          const double angle = 6.283185307179586 * uniform();
+          Vec3 d = (angle < 3.141592653589793 ? 1.0 : -1.0) * boundary_->frames[v]; // along a curve
+          if(motion_[v] == 2) d = std::cos(angle) * t1[k] + std::sin(angle) * t2[k];
+          if(motion_[v] == 3)
           {
-            boundary_->frames[ends[k]] = frame[k];
-            if(boundary_->accept) boundary_->accept(ends[k]);
+            const double z = 2 * uniform() - 1, r = std::sqrt(1 - z * z);
+            d = Vec3{r * std::cos(angle), r * std::sin(angle), z};
           }
+          from[k] = x_[v];
+          frame[k] = boundary_->frames[v];
+          y[k] = boundary_->project(v, from[k] + radius * d, frame[k]);
+          x_[v] = y[k];
+        }
+        const bool both[2] = {true, true};
+        found = keep_pair_move(ends, from, y, frame, both, largest, c_min, c_max);
       }
       if(!found) radius *= 0.5;
       moved = moved || found;

@@ -1154,7 +1154,8 @@ private:
       if(!found) radius *= 0.5;
       moved = moved || found;
     }
-    if(!moved && may_search && on_geometry[0] && on_geometry[1]) moved = polish_edge_randomly(a, b, largest);
+    // A failed compass left the pair and its worst angles (c_min, c_max) as they were.
+    if(!moved && may_search && on_geometry[0] && on_geometry[1]) moved = polish_edge_randomly(a, b, largest, c_min, c_max);
     return moved;
   }
 
@@ -1199,10 +1200,9 @@ private:
   // direction shared by both ends lowers it, while pairs of directions do
   // (Table 1's hand-100K: 164.4 -> 162.2 degrees). The generator is seeded
   // by the edge, so the result does not depend on the threads.
-  bool polish_edge_randomly(std::uint32_t a, std::uint32_t b, bool largest)
+  // (c_min, c_max): the pair's current worst angles.
+  bool polish_edge_randomly(std::uint32_t a, std::uint32_t b, bool largest, double c_min, double c_max)
   {
-    double c_min, c_max;
-    if(!pair_quality(a, b, c_min, c_max, false, 2, -2)) return false;
     const std::uint32_t ends[2] = {a, b};
     Vec3 t1[2], t2[2];
     for(int k = 0; k < 2; ++k)

@@ -265,8 +265,21 @@ static void test_sliding_boundary(const VMO::IO::Medit_mesh& raw, double diagona
 
   auto fixed = raw.vertices, sliding = raw.vertices;
   VMO::optimize_tetrahedral_mesh(fixed, raw.tetrahedra, CGAL::parameters::number_of_iterations(10));
-  const auto r = VMO::optimize_tetrahedral_mesh(sliding, raw.tetrahedra,
-                                                VMO::parameters::fixed_boundary(false).number_of_iterations(10));
+  // The callback sees each iteration's report before the end's polish of
+  // the extremes, which must not make them worse.
+  VMO::Iteration_report last_seen;
+  const auto r = VMO::optimize_tetrahedral_mesh(
+    sliding, raw.tetrahedra,
+    VMO::parameters::fixed_boundary(false)
+      .iteration_callback([&](const VMO::Iteration_report& report) {
+        last_seen = report;
+        return true;
+      })
+      .number_of_iterations(10));
+  CHECK(last_seen.iteration == r.history.back().iteration);
+  CHECK_MSG(r.history.back().min_angle >= last_seen.min_angle && r.history.back().max_angle <= last_seen.max_angle,
+            "the end's polish made the extremes worse: %.4f / %.4f -> %.4f / %.4f", last_seen.min_angle,
+            last_seen.max_angle, r.history.back().min_angle, r.history.back().max_angle);
 #ifdef CGAL_LINKED_WITH_TBB
   {
     // One thread gives the same mesh: projection, the volume budget and

@@ -98,7 +98,9 @@ struct Package_parameters : CGAL::Named_function_parameters<T, Tag, Base>
 //   boundary vertices away from sharp features slide on the input boundary.
 // polish_worst_elements: after each concurrent move, movable vertices of the
 //   elements under 15 or over 165 degrees (or within 3 of the worst one) take
-//   local steps that must improve that worst angle of their star (default true).
+//   local steps that must improve that worst angle of their star (default true);
+//   with a sliding boundary, the worst element of each kind is polished once
+//   more when the run ends (doc/design.md, step 8).
 // feature_angle: degrees; adjacent boundary faces whose normals turn by more
 //   than this meet at a feature edge (default 60, like CGAL's detect_features).
 // boundary_triangles (arrays): a range of {v0, v1, v2, patch}: triangles of the

@@ -55,7 +55,10 @@ enum class Direction_rule
 };
 
 /// What a run returns: why it stopped, and one report per iteration
-/// (iteration 0, the input, first).
+/// (iteration 0, the input, first). When a run whose boundary slides ends by
+/// its iteration count or by convergence, its worst elements are polished
+/// once more (doc/design.md, step 8) and the last report is measured again:
+/// it can be better than the one the iteration callback saw.
 struct Optimization_result
 {
   Mesh_optimization_return_code code = MESH_OPTIMIZATION_UNKNOWN_ERROR;
@@ -254,6 +257,16 @@ public:
       // small angles (odd iterations) and large ones (even iterations).
       if(opt_.convergence > 0 && quiet_iterations >= (opt_.polish_worst && opt_.polish_search ? 2 : 1))
       { result.code = CONVERGENCE_REACHED; break; }
+    }
+    if((result.code == MAX_ITERATION_NUMBER_REACHED || result.code == CONVERGENCE_REACHED) && boundary_ &&
+       !(opt_.time_limit > 0 && seconds() >= opt_.time_limit) &&
+       opt_.polish_worst && opt_.polish_search && opt_.direction == Direction_rule::NEWTON && polish_extremes())
+    {
+      // The last iteration's report, with the polished extremes.
+      Iteration_report last = measure(int(result.history.size()) - 1);
+      last.moved_vertices = result.history.back().moved_vertices;
+      last.seconds = seconds();
+      result.history.back() = last;
     }
     result.working_memory_bytes = working_memory_bytes(opt_);
     // The run owns its scratch space only while it runs.
@@ -858,6 +871,16 @@ private:
     cos_high = std::cos((std::min)(165.0 * degree, worst_max - 3.0 * degree));
   }
 
+  // 1: the element's smallest angle is below the bound (cosine above
+  // cos_low), 2: its largest above (cosine below cos_high), 3: both, 0: neither.
+  static int angle_mark(const Vec3* p, double cos_low, double cos_high)
+  {
+    if(!Element::violates_angle_bounds(p, cos_low, cos_high)) return 0;
+    double c_min, c_max;
+    Element::angle_cosine_extremes(p, c_min, c_max);
+    return (c_min > cos_low ? 1 : 0) + (c_max < cos_high ? 2 : 0);
+  }
+
   // The sum of element energies trades a few bad elements for many good ones.
   // After each concurrent move, the movable vertices of the worst elements
   // take a few Newton steps on a steep local energy (exponent 8, close to the
@@ -889,10 +912,7 @@ private:
       }
       Vec3 p[L];
       gather(e, p);
-      if(!Element::violates_angle_bounds(p, cos_low, cos_high)) return;
-      double c_min, c_max;
-      Element::angle_cosine_extremes(p, c_min, c_max);
-      element_scratch_[e] = float((c_min > cos_low ? 1 : 0) + (c_max < cos_high ? 2 : 0));
+      element_scratch_[e] = float(angle_mark(p, cos_low, cos_high));
     });
     // (cosine, element), worst first: small angles, then large ones.
     std::vector<std::pair<double, std::uint32_t>> small, large;
@@ -1188,6 +1208,83 @@ private:
     return true;
   }
 
+  // When the run ends, the worst element of each kind gets polishing's
+  // single-vertex moves and the random pair search (polish_edge_randomly) on
+  // every edge whose two ends slide on the boundary, over and over while
+  // that improves it, within a bounded number of pair trials; the next worst
+  // of its kind takes over when it is no longer the worst. Nothing moves
+  // after this, so what it gains stays. (Table 1's hand-100K, whose one cap
+  // holds both extremes: isometric 11.25 / 163.88 -> 11.85 / 162.20
+  // degrees.) True if a vertex moved.
+  bool polish_extremes()
+  {
+    const double degree = 3.14159265358979323846 / 180;
+    const double worst_min = std::acos((std::min)(1.0, (std::max)(-1.0, worst_.cos_min_angle)));
+    const double worst_max = std::acos((std::min)(1.0, (std::max)(-1.0, worst_.cos_max_angle)));
+    const double cos_low = std::cos(worst_min + 2 * degree), cos_high = std::cos(worst_max - 2 * degree);
+    // Candidates: the elements within 2 degrees of the worst of each kind.
+    parallel_for_each_index(n_energy_, [&](std::size_t e) {
+      element_scratch_[e] = 0.0f;
+      if(!is_movable(e)) return;
+      Vec3 p[L];
+      gather(e, p);
+      element_scratch_[e] = float(angle_mark(p, cos_low, cos_high));
+    });
+    std::vector<std::uint32_t> candidates[2], vertices;
+    for(std::size_t e = 0; e < n_energy_; ++e)
+    {
+      const int mark = int(element_scratch_[e]);
+      if(mark == 0) continue;
+      for(int kind = 0; kind < 2; ++kind)
+        if(mark >> kind & 1) candidates[kind].push_back(std::uint32_t(e));
+      for(std::uint32_t v : elements_[e])
+        if(motion_[v] > 0) vertices.push_back(v);
+    }
+    if(vertices.empty()) return false;
+    std::sort(vertices.begin(), vertices.end());
+    vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+    build_stars(std::move(vertices));
+    bool moved = false;
+    for(int kind = 0; kind < 2; ++kind)
+    {
+      const bool largest = kind == 1;
+      long budget = extreme_search_trials;
+      for(int round = 0; round < 64 && budget > 0; ++round)
+      {
+        // The worst candidate of the kind, now.
+        std::uint32_t worst = 0;
+        double worst_key = -3;
+        for(std::uint32_t e : candidates[kind])
+        {
+          Vec3 p[L];
+          gather(e, p);
+          double c_min, c_max;
+          Element::angle_cosine_extremes(p, c_min, c_max);
+          const double key = largest ? -c_max : c_min;
+          if(key > worst_key) { worst_key = key; worst = e; }
+        }
+        bool improved = false;
+        for(std::uint32_t v : elements_[worst])
+          if(motion_[v] > 0) improved = polish_vertex(v, largest) || improved;
+        for(int i = 0; i < K; ++i)
+          for(int j = i + 1; j < K; ++j)
+          {
+            const std::uint32_t a = elements_[worst][i], b = elements_[worst][j];
+            if(motion_[a] == 0 || motion_[b] == 0 || !boundary_->on_geometry[a] || !boundary_->on_geometry[b]) continue;
+            double c_min, c_max;
+            if(pair_quality(a, b, c_min, c_max, false, 2, -2))
+              improved = polish_edge_randomly(a, b, largest, c_min, c_max, &budget) || improved;
+          }
+        if(!improved) break;
+        moved = true;
+      }
+    }
+    release_stars();
+    return moved;
+  }
+  // The trials polish_extremes gives each kind.
+  static constexpr long extreme_search_trials = 16000;
+
   // The worst targets of each kind whose edge may get the random search.
   static constexpr std::size_t random_search_targets = 4;
 
@@ -1201,7 +1298,8 @@ private:
   // (Table 1's hand-100K: 164.4 -> 162.2 degrees). The generator is seeded
   // by the edge, so the result does not depend on the threads.
   // (c_min, c_max): the pair's current worst angles.
-  bool polish_edge_randomly(std::uint32_t a, std::uint32_t b, bool largest, double c_min, double c_max)
+  bool polish_edge_randomly(std::uint32_t a, std::uint32_t b, bool largest, double c_min, double c_max,
+                            long* budget = nullptr)
   {
     const std::uint32_t ends[2] = {a, b};
     Vec3 t1[2], t2[2];
@@ -1222,6 +1320,7 @@ private:
       bool found = false;
       for(int trial = 0; trial < 64 && !found; ++trial)
       {
+        if(budget && (*budget)-- <= 0) return moved;
         Vec3 from[2], y[2], frame[2];
         for(int k = 0; k < 2; ++k)
         {

@@ -184,9 +184,9 @@ static void test_other_face_graphs(const std::string& file, const Mesh& referenc
 
 // The deviation bound (default 0.05 of the mean edge length, up to 3 times
 // that where the star is poor) keeps the result near the input: its
-// symmetric Hausdorff distance stays within 4 such bounds (moves are bounded
-// one vertex at a time, neighbours move together), and below what the same
-// run reaches with no bound.
+// symmetric Hausdorff distance stays within 3 such bounds (the samples are
+// points, and moves of one colour are concurrent, so this is measured, not
+// implied), and below what the same run reaches with no bound.
 static void test_deviation_is_bounded(const std::string& name, const Mesh& input)
 {
   double edges = 0;
@@ -200,7 +200,7 @@ static void test_deviation_is_bounded(const std::string& name, const Mesh& input
   const double bounded = distance(0.05), unbounded = distance(1e30);
   std::printf("%s: Hausdorff distance %.3g bounds (%.2e of the diagonal), %.3g with no bound\n", name.c_str(),
               bounded / bound, bounded / d, unbounded / bound);
-  CHECK_MSG(bounded <= 4 * bound, "%s: Hausdorff distance %.3g bounds", name.c_str(), bounded / bound);
+  CHECK_MSG(bounded <= 3 * bound, "%s: Hausdorff distance %.3g bounds", name.c_str(), bounded / bound);
   CHECK_MSG(bounded < unbounded, "%s: the bound changed nothing", name.c_str());
 }
 

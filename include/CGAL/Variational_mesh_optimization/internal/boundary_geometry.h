@@ -599,49 +599,60 @@ private:
     return len <= tolerance_ ? p : q + (tolerance_ / len) * off;
   }
 
-  // How far v's star with v at y is from the input near v: the larger of
-  // the distance from v's input position to the star (input to result) and
-  // the distances from sample points of the star (face centroids, midpoints
-  // of the edges at v) to the input stars of the sample's vertices (result
-  // to input; those stars are part of the input surface, so this is an
-  // upper bound).
-  double deviation(std::uint32_t v, const Vec3& y) const
+  // The squared distance from a sample of the edge (v, b) (fan entry i of v)
+  // to the input stars of v and b; stops at the first face within `enough`.
+  double squared_edge_sample_distance(std::uint32_t v, std::uint32_t b, std::uint32_t i, const Vec3& sample,
+                                      double enough) const
   {
-    const std::vector<Vec3>& pts = *current_;
-    const std::uint32_t begin = fan_offsets_[v], end = fan_offsets_[v + 1];
-    double to_result = std::numeric_limits<double>::infinity(), to_input = 0;
-    for(std::uint32_t i = begin; i < end; ++i)
-    {
-      const std::uint32_t b = fan_[i][0], c = fan_[i][1];
-      to_result = (std::min)(to_result, squared_distance_to_triangle(input_points_[v], y, pts[b], pts[c]));
-      // A sample nearer than to_input cannot raise it: stop its search there.
-      to_input = (std::max)(to_input, squared_distance_to_input_star((1.0 / 3) * (y + pts[b] + pts[c]), v, i, to_input));
-      const Vec3 midpoint = 0.5 * (y + pts[b]);
-      const double from_v = squared_distance_to_input_star(midpoint, v, i, to_input);
-      if(from_v > to_input)
-        to_input = (std::max)(to_input, (std::min)(from_v, squared_distance_to_input_star(midpoint, b, fan_offsets_[b], to_input)));
-    }
-    return std::sqrt((std::max)(to_result, to_input));
+    const double from_v = squared_distance_to_input_star(sample, v, i, enough);
+    return from_v <= enough ? from_v : (std::min)(from_v, squared_distance_to_input_star(sample, b, fan_offsets_[b], enough));
   }
 
-  // deviation(v, y) > bound, with early exits (the common answer is no).
-  bool deviation_exceeds(std::uint32_t v, const Vec3& y, double bound) const
+  // Whether moving v from x to y takes its star too far from the input: v's
+  // input position farther from the star, or a sample point of the star
+  // (face centroids, quarters of the edges at v) farther from the input
+  // stars of its vertices, than `bound` and than with v at x. Those stars
+  // are part of the input, so the distances are upper bounds. Each sample
+  // is compared with itself: a vertex whose star is already past the bound
+  // somewhere may not carry another part of it farther (with one allowance
+  // per vertex, neighbours ratcheted a dragon's edge 30% past the bound).
+  // Where a quarter is past half the bound (the edge is a chord across a
+  // fold of the input, which peaks between samples) the eighths count too.
+  bool deviation_exceeds(std::uint32_t v, const Vec3& x, const Vec3& y, double bound) const
   {
     const std::vector<Vec3>& pts = *current_;
     const std::uint32_t begin = fan_offsets_[v], end = fan_offsets_[v + 1];
-    const double b2 = bound * bound;
-    bool covered = false;
-    for(std::uint32_t i = begin; i < end && !covered; ++i)
-      covered = squared_distance_to_triangle(input_points_[v], y, pts[fan_[i][0]], pts[fan_[i][1]]) <= b2;
-    if(!covered && end > begin) return true;
+    if(begin == end) return false;
+    const double b2 = bound * bound, half2 = 0.25 * b2;
+    auto cover = [&](const Vec3& at, double enough) {
+      double nearest = std::numeric_limits<double>::infinity();
+      for(std::uint32_t i = begin; i < end && nearest > enough; ++i)
+        nearest = (std::min)(nearest, squared_distance_to_triangle(input_points_[v], at, pts[fan_[i][0]], pts[fan_[i][1]]));
+      return nearest;
+    };
+    const double covered = cover(y, b2);
+    if(covered > b2 && cover(x, covered) < covered) return true;
     for(std::uint32_t i = begin; i < end; ++i)
     {
       const std::uint32_t b = fan_[i][0], c = fan_[i][1];
-      // The input face of the same fan entry holds both samples' nearest
-      // points most of the time: try it first.
-      if(!near_input_star((1.0 / 3) * (y + pts[b] + pts[c]), v, b2, i)) return true;
-      const Vec3 midpoint = 0.5 * (y + pts[b]);
-      if(!near_input_star(midpoint, v, b2, i) && !near_input_star(midpoint, b, b2, fan_offsets_[b])) return true;
+      // The input face of the same fan entry holds the samples' nearest
+      // points most of the time: it is tried first.
+      const double centroid = squared_distance_to_input_star((1.0 / 3) * (y + pts[b] + pts[c]), v, i, b2);
+      if(centroid > b2 && squared_distance_to_input_star((1.0 / 3) * (x + pts[b] + pts[c]), v, i, centroid) < centroid)
+        return true;
+      auto sample_worsens = [&](int k, double enough, double& d) {
+        d = squared_edge_sample_distance(v, b, i, y + (k / 8.0) * (pts[b] - y), enough);
+        return d > b2 && squared_edge_sample_distance(v, b, i, x + (k / 8.0) * (pts[b] - x), d) < d;
+      };
+      bool near_bound = false;
+      double d;
+      for(int k = 2; k < 8; k += 2)
+      {
+        if(sample_worsens(k, half2, d)) return true;
+        near_bound = near_bound || d > half2;
+      }
+      for(int k = 1; k < 8 && near_bound; k += 2)
+        if(sample_worsens(k, b2, d)) return true;
     }
     return false;
   }
@@ -683,6 +694,7 @@ private:
   // elephant stayed at 17 degrees, where CGAL's angle smoothing reaches 21.1;
   // larger caps let the worst slivers of the hand and dragon (which no move
   // repairs) drag the result farther from the input than CGAL's.
+  static constexpr double max_quality_allowance = 3;
   double quality_allowance(std::uint32_t v, const Vec3& x) const
   {
     const std::vector<Vec3>& pts = *current_;
@@ -699,28 +711,68 @@ private:
     }
     const double angle = std::acos((std::min)(1.0, worst_cos)) * 180 / 3.14159265358979323846;
     const double ratio = 40 / (std::max)(angle, 1e-9);
-    return angle >= 40 ? 1.0 : (std::min)(3.0, ratio * ratio);
+    return angle >= 40 ? 1.0 : (std::min)(max_quality_allowance, ratio * ratio);
   }
 
-  // The move x -> q, shortened (and placed again) until v's input position
-  // is within its bound of the star, or no farther than it is now.
+  // The squared distance from w's input position to w's star with v at y
+  // (v a neighbour of w); stops at the first face within `enough`.
+  double squared_cover_distance(std::uint32_t w, std::uint32_t v, const Vec3& y, double enough) const
+  {
+    const std::vector<Vec3>& pts = *current_;
+    auto at = [&](std::uint32_t u) -> const Vec3& { return u == v ? y : pts[u]; };
+    double nearest = std::numeric_limits<double>::infinity();
+    for(std::uint32_t i = fan_offsets_[w]; i < fan_offsets_[w + 1] && nearest > enough; ++i)
+      nearest = (std::min)(nearest, squared_distance_to_triangle(input_points_[w], pts[w], at(fan_[i][0]), at(fan_[i][1])));
+    return nearest;
+  }
+
+  // Whether moving v from x to y uncovers the input position of a neighbour
+  // w: w's star, which contains v, ends farther from it than the largest
+  // bound (max_quality_allowance times the base) and than now. A vertex's
+  // own test sees only its own input position; without this one its
+  // neighbours carried the result away from it (CGAL's dragon: 30% past
+  // the bound).
+  bool uncovers_neighbour(std::uint32_t v, const Vec3& x, const Vec3& y) const
+  {
+    const std::vector<Vec3>& pts = *current_;
+    const double b2 = (max_quality_allowance * deviation_bound_) * (max_quality_allowance * deviation_bound_);
+    const std::uint32_t begin = fan_offsets_[v], end = fan_offsets_[v + 1];
+    for(std::uint32_t i = begin; i < end; ++i)
+      for(int k = 0; k < 2; ++k)
+      {
+        const std::uint32_t w = fan_[i][k];
+        if(k == 1) // the second vertex of an entry is the first of another, except at a border
+        {
+          bool seen = false;
+          for(std::uint32_t j = begin; j < end && !seen; ++j) seen = fan_[j][0] == w;
+          if(seen) continue;
+        }
+        if(!on_geometry_[w] || squared_length(pts[w] - input_points_[w]) <= b2) continue;
+        const double after = squared_cover_distance(w, v, y, b2);
+        if(after > b2 && squared_cover_distance(w, v, x, after) < after) return true;
+      }
+    return false;
+  }
+
+  // The move x -> q, halved (and placed again) until v's star stays within
+  // its bound of the input (deviation_exceeds) and no neighbour's input
+  // position is uncovered (uncovers_neighbour); at most three halvings,
+  // then v stays: each test costs a star's worth of distance queries.
   Vec3 limit_deviation(std::uint32_t v, const Vec3& x, const Vec3& q, Vec3& frame) const
   {
     const double bound = deviation_bound_ * quality_allowance(v, x);
-    if(!deviation_exceeds(v, q, bound)) return q;
-    const double allowed = deviation_exceeds(v, x, bound) ? (std::max)(bound, deviation(v, x)) : bound;
-    double lo = 0, hi = 1;
-    Vec3 best = x, best_frame = frame;
-    for(int step = 0; step < 6; ++step)
+    if(!deviation_exceeds(v, x, q, bound) && !uncovers_neighbour(v, x, q)) return q;
+    for(double s = 0.5; s >= 0.125; s *= 0.5)
     {
-      const double s = 0.5 * (lo + hi);
       Vec3 f = frame;
       const Vec3 y = place(v, x + s * (q - x), f);
-      if(!deviation_exceeds(v, y, allowed)) { lo = s; best = y; best_frame = f; }
-      else hi = s;
+      if(!deviation_exceeds(v, x, y, bound) && !uncovers_neighbour(v, x, y))
+      {
+        frame = f;
+        return y;
+      }
     }
-    frame = best_frame;
-    return best;
+    return x;
   }
 
   // Change of the enclosed volume when v moves from x to y, its neighbours staying.

@@ -1249,7 +1249,8 @@ private:
     {
       const bool largest = kind == 1;
       long budget = extreme_search_trials;
-      for(int round = 0; round < 64 && budget > 0; ++round)
+      // No candidate of a kind when its worst element cannot move at all.
+      for(int round = 0; round < 64 && budget > 0 && !candidates[kind].empty(); ++round)
       {
         // The worst candidate of the kind, now.
         std::uint32_t worst = 0;

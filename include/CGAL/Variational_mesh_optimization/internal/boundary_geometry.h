@@ -672,20 +672,6 @@ private:
     }
     return nearest;
   }
-  // Whether p is within the bound of v's input star, trying fan entry
-  // `first` first (then the others in order).
-  bool near_input_star(const Vec3& p, std::uint32_t v, double squared_bound, std::uint32_t first) const
-  {
-    const std::uint32_t begin = fan_offsets_[v], end = fan_offsets_[v + 1];
-    for(std::uint32_t k = 0; k < end - begin; ++k)
-    {
-      const std::uint32_t j = first + k < end ? first + k : first + k - (end - begin);
-      if(squared_distance_to_triangle(p, input_points_[v], input_points_[fan_[j][0]], input_points_[fan_[j][1]]) <=
-         squared_bound)
-        return true;
-    }
-    return false;
-  }
 
   // Fidelity is traded for quality where quality is poor: a vertex whose
   // star's smallest angle a is below 40 degrees may deviate (40 / a)^2 times

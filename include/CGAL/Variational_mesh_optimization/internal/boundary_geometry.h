@@ -608,6 +608,18 @@ private:
     return from_v <= enough ? from_v : (std::min)(from_v, squared_distance_to_input_star(sample, b, fan_offsets_[b], enough));
   }
 
+  // The squared distance from w's input position to w's star with vertex v
+  // (w itself or a neighbour) at y; stops at the first face within `enough`.
+  double squared_cover_distance(std::uint32_t w, std::uint32_t v, const Vec3& y, double enough) const
+  {
+    const std::vector<Vec3>& pts = *current_;
+    auto at = [&](std::uint32_t u) -> const Vec3& { return u == v ? y : pts[u]; };
+    double nearest = std::numeric_limits<double>::infinity();
+    for(std::uint32_t i = fan_offsets_[w]; i < fan_offsets_[w + 1] && nearest > enough; ++i)
+      nearest = (std::min)(nearest, squared_distance_to_triangle(input_points_[w], at(w), at(fan_[i][0]), at(fan_[i][1])));
+    return nearest;
+  }
+
   // Whether moving v from x to y takes its star too far from the input: v's
   // input position farther from the star, or a sample point of the star
   // (face centroids, quarters of the edges at v) farther from the input
@@ -624,14 +636,8 @@ private:
     const std::uint32_t begin = fan_offsets_[v], end = fan_offsets_[v + 1];
     if(begin == end) return false;
     const double b2 = bound * bound, half2 = 0.25 * b2;
-    auto cover = [&](const Vec3& at, double enough) {
-      double nearest = std::numeric_limits<double>::infinity();
-      for(std::uint32_t i = begin; i < end && nearest > enough; ++i)
-        nearest = (std::min)(nearest, squared_distance_to_triangle(input_points_[v], at, pts[fan_[i][0]], pts[fan_[i][1]]));
-      return nearest;
-    };
-    const double covered = cover(y, b2);
-    if(covered > b2 && cover(x, covered) < covered) return true;
+    const double covered = squared_cover_distance(v, v, y, b2);
+    if(covered > b2 && squared_cover_distance(v, v, x, covered) < covered) return true;
     for(std::uint32_t i = begin; i < end; ++i)
     {
       const std::uint32_t b = fan_[i][0], c = fan_[i][1];
@@ -698,18 +704,6 @@ private:
     const double angle = std::acos((std::min)(1.0, worst_cos)) * 180 / 3.14159265358979323846;
     const double ratio = 40 / (std::max)(angle, 1e-9);
     return angle >= 40 ? 1.0 : (std::min)(max_quality_allowance, ratio * ratio);
-  }
-
-  // The squared distance from w's input position to w's star with v at y
-  // (v a neighbour of w); stops at the first face within `enough`.
-  double squared_cover_distance(std::uint32_t w, std::uint32_t v, const Vec3& y, double enough) const
-  {
-    const std::vector<Vec3>& pts = *current_;
-    auto at = [&](std::uint32_t u) -> const Vec3& { return u == v ? y : pts[u]; };
-    double nearest = std::numeric_limits<double>::infinity();
-    for(std::uint32_t i = fan_offsets_[w]; i < fan_offsets_[w + 1] && nearest > enough; ++i)
-      nearest = (std::min)(nearest, squared_distance_to_triangle(input_points_[w], pts[w], at(fan_[i][0]), at(fan_[i][1])));
-    return nearest;
   }
 
   // Whether moving v from x to y uncovers the input position of a neighbour

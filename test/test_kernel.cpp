@@ -281,6 +281,56 @@ static void test_max_step()
   CHECK(limited > 100); // the sample exercises the bound
 }
 
+// The least-norm point of a convex hull (polishing's direction where several
+// angles are active) against Frank-Wolfe iterations on random point sets
+// (planar ones too, as the gradients of a vertex sliding on a surface are),
+// and zero when the origin is inside.
+static void test_min_norm_point_of_hull()
+{
+  int worse = 0, not_in_hull = 0, missed_origin = 0;
+  for(int trial = 0; trial < 3000; ++trial)
+  {
+    const int n = 1 + trial % 7;
+    const bool planar = trial % 3 == 0;
+    Vec3 g[7];
+    const Vec3 shift{uniform(-1, 1), uniform(-1, 1), planar ? 0.0 : uniform(-1, 1)};
+    for(int i = 0; i < n; ++i) g[i] = shift + Vec3{uniform(-1, 1), uniform(-1, 1), planar ? 0.0 : uniform(-1, 1)};
+    const Vec3 m = min_norm_point_of_hull(g, n);
+    // Frank-Wolfe with exact line search: converges to the least norm from above.
+    Vec3 z = g[0];
+    for(int it = 0; it < 20000; ++it)
+    {
+      int best = 0;
+      for(int i = 1; i < n; ++i)
+        if(dot(g[i], z) < dot(g[best], z)) best = i;
+      const Vec3 u = g[best] - z;
+      const double uu = squared_length(u);
+      if(uu == 0) break;
+      const double t = (std::min)(1.0, (std::max)(0.0, -dot(z, u) / uu));
+      z = z + t * u;
+    }
+    const double fw = std::sqrt(squared_length(z)), ours = std::sqrt(squared_length(m));
+    if(ours > fw + 1e-6) ++worse;
+    if(fw < 1e-4 && ours > 1e-4) ++missed_origin;
+    // m is in the hull: no point of it is more than |m| from the origin's
+    // side, i.e. g_i . m >= |m|^2 for every i, and some g_i attains it.
+    if(ours > 0)
+    {
+      double lowest = 1e300;
+      for(int i = 0; i < n; ++i) lowest = (std::min)(lowest, dot(g[i], m));
+      if(std::abs(lowest - squared_length(m)) > 1e-9 * (1 + squared_length(m))) ++not_in_hull;
+    }
+  }
+  CHECK_MSG(worse == 0, "%d least-norm points are farther than Frank-Wolfe's", worse);
+  CHECK_MSG(missed_origin == 0, "%d hulls around the origin gave a non-zero point", missed_origin);
+  CHECK_MSG(not_in_hull == 0, "%d least-norm points fail the optimality test", not_in_hull);
+  const Vec3 around[4] = {{1, 0, 0}, {-1, 1, 0}, {-1, -1, 1}, {-1, -1, -1}};
+  CHECK(squared_length(min_norm_point_of_hull(around, 4)) == 0);
+  const Vec3 segment[2] = {{1, -1, 0}, {1, 1, 0}};
+  const Vec3 mid = min_norm_point_of_hull(segment, 2);
+  CHECK(std::abs(mid[0] - 1) < 1e-15 && std::abs(mid[1]) < 1e-15);
+}
+
 // A random triangle with a reference normal close to its own (within 60
 // degrees), from well shaped to needle-like.
 static void random_triangle(Vec3* x)
@@ -1218,6 +1268,7 @@ int main()
   test_powered_derivatives_against_finite_differences();
   test_hessian_positive_definite();
   test_max_step();
+  test_min_norm_point_of_hull();
   test_positive_cbrt();
   test_lattice_optimization();
   test_laplacian_rule_keeps_validity();

@@ -161,6 +161,12 @@ static void test_c3t3_front_end(C3T3& c3t3)
     monotone = monotone && history[k].min_angle >= history[k - 1].min_angle &&
                history[k].max_angle <= history[k - 1].max_angle;
   CHECK(monotone);
+  // The end's polish of the extremes runs after the callback's last report
+  // (with the boundary fixed too) and must not make them worse.
+  CHECK_MSG(!history.empty() && after.min_angle_movable >= history.back().min_angle - 1e-6 &&
+              after.max_angle_movable <= history.back().max_angle + 1e-6,
+            "the end's polish made the extremes worse: %.4f / %.4f -> %.4f / %.4f", history.back().min_angle,
+            history.back().max_angle, after.min_angle_movable, after.max_angle_movable);
   std::printf("raw Mesh_3: min dihedral over cells with a free vertex %.2f -> %.2f, max %.2f -> %.2f\n",
               before.min_angle_movable, after.min_angle_movable, before.max_angle_movable, after.max_angle_movable);
 }

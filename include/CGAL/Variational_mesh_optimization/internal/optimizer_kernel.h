@@ -258,7 +258,7 @@ public:
       if(opt_.convergence > 0 && quiet_iterations >= (opt_.polish_worst && opt_.polish_search ? 2 : 1))
       { result.code = CONVERGENCE_REACHED; break; }
     }
-    if((result.code == MAX_ITERATION_NUMBER_REACHED || result.code == CONVERGENCE_REACHED) && boundary_ &&
+    if((result.code == MAX_ITERATION_NUMBER_REACHED || result.code == CONVERGENCE_REACHED) &&
        !(opt_.time_limit > 0 && seconds() >= opt_.time_limit) &&
        opt_.polish_worst && opt_.polish_search && opt_.direction == Direction_rule::NEWTON && polish_extremes())
     {
@@ -1208,54 +1208,46 @@ private:
     return true;
   }
 
-  // When the run ends, the worst element of each kind gets polishing's
-  // single-vertex moves and the random pair search (polish_edge_randomly) on
-  // every edge whose two ends slide on the boundary, over and over while
-  // that improves it, within a bounded number of pair trials; the next worst
-  // of its kind takes over when it is no longer the worst. Nothing moves
-  // after this, so what it gains stays. (Table 1's hand-100K, whose one cap
-  // holds both extremes: isometric 11.25 / 163.88 -> 11.85 / 162.20
-  // degrees.) True if a vertex moved.
+  // When the run ends (with the boundary sliding or fixed), the worst
+  // element of each kind gets polishing's single-vertex moves and the random
+  // pair search (polish_edge_randomly) on every edge whose two ends can move
+  // (on the boundary, both sliding), and where those fail the moves along
+  // active gradients and the random single-vertex search, over and over
+  // while that improves it, within a bounded number of random trials; the
+  // next worst of its kind takes over when it is no longer the worst. The
+  // large angles' candidates are chosen after the small angles are done
+  // (those may raise large angles elsewhere). Nothing moves after this, so
+  // what it gains stays. (Table 1's hand-100K, whose one cap holds both
+  // extremes: isometric 11.25 / 163.88 -> 11.85 / 162.20 degrees; raw
+  // Mesh_3 elephant at ~100K, boundary fixed, over the tetrahedra with a
+  // free vertex: 4.61 / 173.17 -> 6.41 / 165.89.) True if a vertex moved.
   bool polish_extremes()
   {
-    const double degree = 3.14159265358979323846 / 180;
-    const double worst_min = std::acos((std::min)(1.0, (std::max)(-1.0, worst_.cos_min_angle)));
-    const double worst_max = std::acos((std::min)(1.0, (std::max)(-1.0, worst_.cos_max_angle)));
-    const double cos_low = std::cos(worst_min + 2 * degree), cos_high = std::cos(worst_max - 2 * degree);
-    // Candidates: the elements within 2 degrees of the worst of each kind.
-    parallel_for_each_index(n_energy_, [&](std::size_t e) {
-      element_scratch_[e] = 0.0f;
-      if(!is_movable(e)) return;
-      Vec3 p[L];
-      gather(e, p);
-      element_scratch_[e] = float(angle_mark(p, cos_low, cos_high));
-    });
-    std::vector<std::uint32_t> candidates[2], vertices;
-    for(std::size_t e = 0; e < n_energy_; ++e)
-    {
-      const int mark = int(element_scratch_[e]);
-      if(mark == 0) continue;
-      for(int kind = 0; kind < 2; ++kind)
-        if(mark >> kind & 1) candidates[kind].push_back(std::uint32_t(e));
-      for(std::uint32_t v : elements_[e])
-        if(motion_[v] > 0) vertices.push_back(v);
-    }
-    if(vertices.empty()) return false;
-    std::sort(vertices.begin(), vertices.end());
-    vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
-    build_stars(std::move(vertices));
     bool moved = false;
     for(int kind = 0; kind < 2; ++kind)
     {
       const bool largest = kind == 1;
+      // Candidates: the elements within 2 degrees of the worst of the kind,
+      // as they are now (polishing the small angles may raise large ones
+      // elsewhere, up to the worst large angle).
+      const std::vector<std::uint32_t> candidates = extreme_candidates(largest);
+      std::vector<std::uint32_t> vertices;
+      for(std::uint32_t e : candidates)
+        for(std::uint32_t v : elements_[e])
+          if(motion_[v] > 0) vertices.push_back(v);
+      // No candidate of a kind when its worst element cannot move at all.
+      if(vertices.empty()) continue;
+      std::sort(vertices.begin(), vertices.end());
+      vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+      add_stars(vertices);
       long budget = extreme_search_trials;
       // No candidate of a kind when its worst element cannot move at all.
-      for(int round = 0; round < 64 && budget > 0 && !candidates[kind].empty(); ++round)
+      for(int round = 0; round < 64 && budget > 0; ++round)
       {
         // The worst candidate of the kind, now.
         std::uint32_t worst = 0;
         double worst_key = -3;
-        for(std::uint32_t e : candidates[kind])
+        for(std::uint32_t e : candidates)
         {
           Vec3 p[L];
           gather(e, p);
@@ -1271,11 +1263,22 @@ private:
           for(int j = i + 1; j < K; ++j)
           {
             const std::uint32_t a = elements_[worst][i], b = elements_[worst][j];
-            if(motion_[a] == 0 || motion_[b] == 0 || !boundary_->on_geometry[a] || !boundary_->on_geometry[b]) continue;
+            if(motion_[a] == 0 || motion_[b] == 0) continue;
+            if(boundary_ && (!boundary_->on_geometry[a] || !boundary_->on_geometry[b])) continue;
             double c_min, c_max;
             if(pair_quality(a, b, c_min, c_max, false, 2, -2))
               improved = polish_edge_randomly(a, b, largest, c_min, c_max, &budget) || improved;
           }
+        // Where those find nothing (they come first: from where they stop,
+        // the pair search did better on Table 1's meshes), single-vertex
+        // moves into the narrow cone where the extremes of a star compete:
+        // along the active angles' gradients, then at random.
+        if(!improved)
+          for(std::uint32_t v : elements_[worst])
+            if(motion_[v] > 0) improved = polish_vertex_along_active_gradients(v, largest) || improved;
+        if(!improved)
+          for(std::uint32_t v : elements_[worst])
+            if(motion_[v] > 0) improved = polish_vertex_randomly(v, largest, &budget) || improved;
         if(!improved) break;
         moved = true;
       }
@@ -1283,11 +1286,195 @@ private:
     release_stars();
     return moved;
   }
+
+  // The movable elements within 2 degrees of the worst of a kind (smallest
+  // or largest angle): one pass leaves each element's extreme cosine in
+  // element_scratch_ (a float: the band is 2 degrees wide) and finds the
+  // worst, a scan of those floats picks the band.
+  std::vector<std::uint32_t> extreme_candidates(bool largest)
+  {
+    const double worst_key = parallel_reduce_index(
+      n_energy_, -3.0,
+      [&](std::size_t e) {
+        element_scratch_[e] = 3.0f; // not movable: no key
+        if(!is_movable(e)) return -3.0;
+        Vec3 p[L];
+        gather(e, p);
+        double c_min, c_max;
+        Element::angle_cosine_extremes(p, c_min, c_max);
+        element_scratch_[e] = float(largest ? -c_max : c_min);
+        return largest ? -c_max : c_min;
+      },
+      [](double a, double b) { return (std::max)(a, b); });
+    std::vector<std::uint32_t> candidates;
+    if(worst_key < -2) return candidates;
+    const double degree = 3.14159265358979323846 / 180;
+    const double worst_angle = std::acos((std::min)(1.0, (std::max)(-1.0, largest ? -worst_key : worst_key)));
+    // Keys are cosines of the smallest angle, minus cosines of the largest.
+    const double bound = largest ? -std::cos(worst_angle - 2 * degree) : std::cos(worst_angle + 2 * degree);
+    for(std::size_t e = 0; e < n_energy_; ++e)
+      if(element_scratch_[e] < 2.5f && double(element_scratch_[e]) > bound) candidates.push_back(std::uint32_t(e));
+    return candidates;
+  }
   // The trials polish_extremes gives each kind.
   static constexpr long extreme_search_trials = 16000;
 
   // The worst targets of each kind whose edge may get the random search.
   static constexpr std::size_t random_search_targets = 4;
+
+  // Uniform numbers in [0, 1) from a seeded xorshift generator: the random
+  // searches are seeded by what they work on, so results do not depend on
+  // the threads.
+  struct Xorshift
+  {
+    std::uint64_t state;
+    explicit Xorshift(std::uint64_t seed) : state(seed) {}
+    double operator()()
+    {
+      state ^= state << 13;
+      state ^= state >> 7;
+      state ^= state << 17;
+      return double(state >> 11) * (1.0 / 9007199254740992.0);
+    }
+  };
+
+  // A uniform direction in the motion space of v (t1, t2: its tangent
+  // basis when it slides on a surface).
+  Vec3 random_motion_direction(std::uint32_t v, const Vec3& t1, const Vec3& t2, Xorshift& uniform) const
+  {
+    const double angle = 6.283185307179586 * uniform();
+    if(motion_[v] == 1) return (angle < 3.141592653589793 ? 1.0 : -1.0) * boundary_->frames[v]; // along a curve
+    if(motion_[v] == 2) return std::cos(angle) * t1 + std::sin(angle) * t2;
+    const double z = 2 * uniform() - 1, r = std::sqrt(1 - z * z);
+    return Vec3{r * std::cos(angle), r * std::sin(angle), z};
+  }
+
+  // Where a star's worst angle and the angles it must not worsen compete
+  // (a sliver and a cap sharing a free vertex between fixed boundary
+  // faces), the directions that improve the first without worsening the
+  // others form a narrow cone that fixed or random directions rarely hit
+  // (on a raw Mesh_3 dragon, 0.05-0.3% of random trial positions). This
+  // finds it from the gradients of those angles with respect to v (central
+  // differences; elements within half a degree of the bounds count): the
+  // least-norm point m of their convex hull gives the direction -m along
+  // which all of them improve at first order, then a step along it is
+  // halved until improves_star accepts it. True if v moved.
+  bool polish_vertex_along_active_gradients(std::uint32_t v, bool largest)
+  {
+    double c_min, c_max;
+    if(!star_quality(v, x_[v], c_min, c_max)) return false;
+    const bool on_geometry = boundary_ && boundary_->on_geometry[v];
+    const double length = mean_star_edge_length(v);
+    if(length == 0) return false;
+    const double h = 1e-6 * length, tolerance = 0.5 * 3.14159265358979323846 / 180;
+    auto angle = [](double c) { return std::acos((std::min)(1.0, (std::max)(-1.0, c))); };
+    bool moved = false;
+    for(int step = 0; step < 16; ++step)
+    {
+      // The angles to improve: the star's worst of the kind; the angles
+      // not to worsen: its other extreme (largest) or the worst large angle
+      // allowed (smallest). Gradients of "badness" (a large angle, minus a
+      // small one) in v's motion space.
+      const double worst_small = angle(c_min), worst_large = angle(c_max);
+      const double allowed_large = angle((std::min)(c_max, worst_.cos_max_angle));
+      constexpr int most = 8;
+      Vec3 g[most];
+      int n = 0;
+      for(std::uint32_t entry : star(v))
+      {
+        const std::size_t e = entry / K;
+        if(e >= n_energy_ || n == most) continue;
+        Vec3 p[L];
+        gather(e, p);
+        double a, b;
+        Element::angle_cosine_extremes(p, a, b);
+        const bool small_active = angle(a) < worst_small + tolerance;
+        const bool large_active = angle(b) > (largest ? worst_large : allowed_large) - tolerance;
+        if(!small_active && !large_active) continue;
+        Vec3 grad_small{0, 0, 0}, grad_large{0, 0, 0};
+        const Vec3 at = p[entry % K];
+        for(int i = 0; i < 3; ++i)
+        {
+          double a_plus, b_plus, a_minus, b_minus;
+          p[entry % K][i] = at[i] + h;
+          Element::angle_cosine_extremes(p, a_plus, b_plus);
+          p[entry % K][i] = at[i] - h;
+          Element::angle_cosine_extremes(p, a_minus, b_minus);
+          p[entry % K][i] = at[i];
+          grad_small[i] = (angle(a_minus) - angle(a_plus)) / (2 * h); // minus the small angle's gradient
+          grad_large[i] = (angle(b_plus) - angle(b_minus)) / (2 * h);
+        }
+        if(small_active && n < most) g[n++] = constrained_direction(v, grad_small);
+        if(large_active && n < most) g[n++] = constrained_direction(v, grad_large);
+      }
+      const Vec3 m = min_norm_point_of_hull(g, n);
+      const double norm = std::sqrt(squared_length(m));
+      if(!(norm > 0)) break;
+      const Vec3 d = (-1.0 / norm) * m;
+      bool improved = false;
+      for(double t = 0.25 * length; t > length / 4096 && !improved; t *= 0.5)
+      {
+        Vec3 y = x_[v] + t * d;
+        Vec3 frame = on_geometry ? boundary_->frames[v] : Vec3{0, 0, 0};
+        if(on_geometry) y = boundary_->project(v, y, frame);
+        if(y == x_[v] || !improves_star(v, y, largest, c_min, c_max)) continue;
+        x_[v] = y;
+        if(on_geometry)
+        {
+          boundary_->frames[v] = frame;
+          if(boundary_->accept) boundary_->accept(v);
+        }
+        improved = moved = true;
+      }
+      if(!improved) break;
+    }
+    return moved;
+  }
+
+  // The random search of polish_edge_randomly for one vertex: up to 64
+  // pseudo-random directions per radius, the first that improves v's star
+  // by improves_star's rule is taken, the radius halves when none does
+  // (from half the star's mean edge length to 1/256 of it). Where both
+  // extremes of the star compete (a sliver and a cap sharing a free vertex
+  // between fixed boundary faces), the improving directions form a narrow
+  // cone that the compass search's 14 directions miss: on a raw Mesh_3
+  // elephant the worst star's max angle could drop from 173.2 to 165.3
+  // degrees with its min kept (random sampling), while the compass stopped.
+  bool polish_vertex_randomly(std::uint32_t v, bool largest, long* budget)
+  {
+    double c_min, c_max;
+    if(!star_quality(v, x_[v], c_min, c_max)) return false;
+    const bool on_geometry = boundary_ && boundary_->on_geometry[v];
+    Vec3 t1{0, 0, 0}, t2{0, 0, 0};
+    if(motion_[v] == 2) tangent_basis(boundary_->frames[v], t1, t2);
+    Xorshift uniform(std::uint64_t(v) * 0x9E3779B97F4A7C15ULL + 3);
+    double radius = 0.5 * mean_star_edge_length(v);
+    const double smallest = radius / 256;
+    bool moved = false;
+    std::uint32_t failed = 0;
+    while(radius > 0 && radius >= smallest)
+    {
+      bool found = false;
+      for(int trial = 0; trial < 64 && !found; ++trial)
+      {
+        if((*budget)-- <= 0) return moved;
+        Vec3 y = x_[v] + radius * random_motion_direction(v, t1, t2, uniform);
+        Vec3 frame = on_geometry ? boundary_->frames[v] : Vec3{0, 0, 0};
+        if(on_geometry) y = boundary_->project(v, y, frame);
+        if(y == x_[v] || !improves_star(v, y, largest, c_min, c_max, &failed)) continue;
+        x_[v] = y;
+        if(on_geometry)
+        {
+          boundary_->frames[v] = frame;
+          if(motion_[v] == 2) tangent_basis(frame, t1, t2);
+          if(boundary_->accept) boundary_->accept(v);
+        }
+        found = moved = true;
+      }
+      if(!found) radius *= 0.5;
+    }
+    return moved;
+  }
 
   // Both ends of the edge (a, b) slide on the boundary, each in a direction
   // of its own: up to 64 pseudo-random pairs of directions per radius,
@@ -1304,15 +1491,13 @@ private:
   {
     const std::uint32_t ends[2] = {a, b};
     Vec3 t1[2], t2[2];
+    bool on_geometry[2];
     for(int k = 0; k < 2; ++k)
+    {
       if(motion_[ends[k]] == 2) tangent_basis(boundary_->frames[ends[k]], t1[k], t2[k]);
-    std::uint64_t state = ((std::uint64_t(a) << 32) | b) * 0x9E3779B97F4A7C15ULL + 1;
-    auto uniform = [&state] {
-      state ^= state << 13;
-      state ^= state >> 7;
-      state ^= state << 17;
-      return double(state >> 11) * (1.0 / 9007199254740992.0);
-    };
+      on_geometry[k] = boundary_ && boundary_->on_geometry[ends[k]];
+    }
+    Xorshift uniform(((std::uint64_t(a) << 32) | b) * 0x9E3779B97F4A7C15ULL + 1);
     bool moved = false;
     double radius = 0.5 * std::sqrt(squared_length(x_[b] - x_[a]));
     const double smallest = radius / 256;
@@ -1327,21 +1512,16 @@ private:
         {
           const std::uint32_t v = ends[k];
           // A uniform direction in the vertex's motion space.
-          const double angle = 6.283185307179586 * uniform();
-          Vec3 d = (angle < 3.141592653589793 ? 1.0 : -1.0) * boundary_->frames[v]; // along a curve
-          if(motion_[v] == 2) d = std::cos(angle) * t1[k] + std::sin(angle) * t2[k];
-          if(motion_[v] == 3)
-          {
-            const double z = 2 * uniform() - 1, r = std::sqrt(1 - z * z);
-            d = Vec3{r * std::cos(angle), r * std::sin(angle), z};
-          }
           from[k] = x_[v];
-          frame[k] = boundary_->frames[v];
-          y[k] = boundary_->project(v, from[k] + radius * d, frame[k]);
+          y[k] = from[k] + radius * random_motion_direction(v, t1[k], t2[k], uniform);
+          if(on_geometry[k])
+          {
+            frame[k] = boundary_->frames[v];
+            y[k] = boundary_->project(v, y[k], frame[k]);
+          }
           x_[v] = y[k];
         }
-        const bool both[2] = {true, true};
-        found = keep_pair_move(ends, from, y, frame, both, largest, c_min, c_max);
+        found = keep_pair_move(ends, from, y, frame, on_geometry, largest, c_min, c_max);
       }
       if(!found) radius *= 0.5;
       moved = moved || found;
@@ -1390,6 +1570,22 @@ private:
     const Vec3& f = boundary_->frames[v];
     if(motion_[v] == 2) return d - dot(d, f) * f;
     return dot(d, f) * f;
+  }
+
+  // The mean length of the edges from v to the other vertices of its star's
+  // elements (each counted once per element); 0 for an empty star.
+  double mean_star_edge_length(std::uint32_t v) const
+  {
+    double length = 0;
+    int count = 0;
+    for(std::uint32_t entry : star(v))
+      for(std::uint32_t w : elements_[entry / K])
+        if(w != v)
+        {
+          length += std::sqrt(squared_length(x_[w] - x_[v]));
+          ++count;
+        }
+    return count == 0 ? 0 : length / count;
   }
 
   // True if v moved.
@@ -1442,18 +1638,10 @@ private:
     // improves.
     Vec3 directions[14];
     const int nd = compass_directions(motion_[v], motion_[v] < 3 ? boundary_->frames[v] : Vec3{0, 0, 0}, directions);
-    double length = 0;
-    int count = 0;
-    for(std::uint32_t entry : star(v))
-      for(std::uint32_t w : elements_[entry / K])
-        if(w != v)
-        {
-          length += std::sqrt(squared_length(x_[w] - x_[v]));
-          ++count;
-        }
-    if(count == 0) return false;
+    const double length = mean_star_edge_length(v);
+    if(length == 0) return false;
     bool moved = false;
-    double radius = 0.5 * length / count;
+    double radius = 0.5 * length;
     const double smallest = radius / 32;
     for(int round = 0; round < 16 && radius >= smallest; ++round)
     {

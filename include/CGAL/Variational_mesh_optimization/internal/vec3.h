@@ -73,6 +73,45 @@ inline double squared_distance_to_triangle(const Vec3& p, const Vec3& a, const V
 }
 
 // Symmetric 3x3 matrix stored as (xx, yy, zz, xy, xz, yz).
+// The point of least norm in the convex hull of g[0], ..., g[n-1], or zero
+// when the origin is in the hull. Taken over the hull's faces of up to three
+// points (a minimum inside a face of four would be the origin itself), and
+// kept only if it passes the optimality test g_i . m >= |m|^2 for every i.
+inline Vec3 min_norm_point_of_hull(const Vec3* g, int n)
+{
+  Vec3 best{0, 0, 0};
+  double best_norm = -1;
+  auto consider = [&](const Vec3& m) {
+    const double q = squared_length(m);
+    if(best_norm < 0 || q < best_norm) { best = m; best_norm = q; }
+  };
+  for(int i = 0; i < n; ++i)
+  {
+    consider(g[i]);
+    for(int j = i + 1; j < n; ++j)
+    {
+      const Vec3 u = g[j] - g[i];
+      const double uu = squared_length(u);
+      const double t = uu > 0 ? -dot(g[i], u) / uu : -1;
+      if(t > 0 && t < 1) consider(g[i] + t * u);
+      for(int k = j + 1; k < n; ++k)
+      {
+        // m = g_i + s u + t w, with m orthogonal to u and w.
+        const Vec3 w = g[k] - g[i];
+        const double uw = dot(u, w), ww = squared_length(w), det = uu * ww - uw * uw;
+        if(!(det > 1e-24 * uu * ww)) continue;
+        const double bu = -dot(g[i], u), bw = -dot(g[i], w);
+        const double s = (bu * ww - bw * uw) / det, r = (bw * uu - bu * uw) / det;
+        if(s > 0 && r > 0 && s + r < 1) consider(g[i] + s * u + r * w);
+      }
+    }
+  }
+  if(best_norm <= 0) return Vec3{0, 0, 0};
+  for(int i = 0; i < n; ++i)
+    if(dot(g[i], best) < (1 - 1e-9) * best_norm) return Vec3{0, 0, 0};
+  return best;
+}
+
 using Sym3 = std::array<double, 6>;
 
 inline void add_scaled_identity(Sym3& h, double s) { h[0] += s; h[1] += s; h[2] += s; }

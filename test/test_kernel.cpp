@@ -312,8 +312,8 @@ static void test_min_norm_point_of_hull()
     const double fw = std::sqrt(squared_length(z)), ours = std::sqrt(squared_length(m));
     if(ours > fw + 1e-6) ++worse;
     if(fw < 1e-4 && ours > 1e-4) ++missed_origin;
-    // m is in the hull: no point of it is more than |m| from the origin's
-    // side, i.e. g_i . m >= |m|^2 for every i, and some g_i attains it.
+    // m is the least-norm point of the hull if and only if g_i . m >= |m|^2
+    // for every i; equality holds for the g_i that span m.
     if(ours > 0)
     {
       double lowest = 1e300;

@@ -11,6 +11,7 @@ option(VMO_BUILD_TOOLS "Build the vmo program" ON)
 option(VMO_BUILD_TESTS "Build the tests" ON)
 option(VMO_BUILD_EXAMPLES "Build the examples" ON)
 option(VMO_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(VMO_NATIVE_ARCH "Compile this project's programs for this machine's processor" ON)
 
 find_package(CGAL REQUIRED)
 find_package(TBB QUIET)
@@ -58,12 +59,39 @@ if(EXISTS ${VMO_DATA_ARCHIVE} AND NOT EXISTS ${VMO_DATA_DIR}/meshes/fandisk.off)
   endif()
 endif()
 
+# ---------------------------------------------------------------- build flags
+# For this project's own programs (vmo, tests, examples, benchmarks), not for
+# the installed library target: the instruction set of the building machine
+# makes the kernel about 10% faster here. Fused multiply-adds are left out
+# (-mno-fma, and AVX-512, which has them too): they would change the rounding
+# of energies, steps and projections, and GCC 12's vectorizer forms them even
+# with -ffp-contract=off; without them the results are bit-identical to a
+# portable build. Turn the option off for binaries copied to other machines.
+add_library(vmo_build_flags INTERFACE)
+if(VMO_NATIVE_ARCH)
+  include(CheckCXXCompilerFlag)
+  set(VMO_NATIVE_FLAGS -march=native -mno-fma -mno-avx512f -ffp-contract=off)
+  set(VMO_NATIVE_FLAGS_WORK ON)
+  foreach(flag IN LISTS VMO_NATIVE_FLAGS)
+    string(MAKE_C_IDENTIFIER "VMO_HAS${flag}" flag_variable)
+    check_cxx_compiler_flag(${flag} ${flag_variable})
+    if(NOT ${flag_variable})
+      set(VMO_NATIVE_FLAGS_WORK OFF)
+    endif()
+  endforeach()
+  if(VMO_NATIVE_FLAGS_WORK)
+    target_compile_options(vmo_build_flags INTERFACE ${VMO_NATIVE_FLAGS})
+  else()
+    message(STATUS "the compiler does not take ${VMO_NATIVE_FLAGS}: portable build")
+  endif()
+endif()
+
 # ---------------------------------------------------------------- tools
 find_path(TETGEN_INCLUDE_DIR tetgen.h)
 find_library(TETGEN_LIBRARY tet)
 add_library(vmo_tools INTERFACE)
 target_include_directories(vmo_tools INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
-target_link_libraries(vmo_tools INTERFACE VariationalMeshOptimization)
+target_link_libraries(vmo_tools INTERFACE VariationalMeshOptimization vmo_build_flags)
 target_compile_definitions(vmo_tools INTERFACE VMO_DEFAULT_DATA_DIR="${VMO_DATA_DIR}")
 if(TETGEN_INCLUDE_DIR AND TETGEN_LIBRARY)
   target_include_directories(vmo_tools INTERFACE ${TETGEN_INCLUDE_DIR})

@@ -1,4 +1,4 @@
 add_executable(optimize_c3t3_example optimize_c3t3_example.cpp)
 target_link_libraries(optimize_c3t3_example PRIVATE vmo_tools)
 add_executable(optimize_arrays_example optimize_arrays_example.cpp)
-target_link_libraries(optimize_arrays_example PRIVATE VariationalMeshOptimization)
+target_link_libraries(optimize_arrays_example PRIVATE VariationalMeshOptimization vmo_build_flags)

@@ -1,6 +1,6 @@
 # Few, lean test executables: CGAL code compiles slowly.
 add_executable(test_kernel test_kernel.cpp)
-target_link_libraries(test_kernel PRIVATE VariationalMeshOptimization)
+target_link_libraries(test_kernel PRIVATE VariationalMeshOptimization vmo_build_flags)
 add_test(NAME kernel COMMAND test_kernel)
 
 add_executable(test_mesh_3 test_mesh_3.cpp)
@@ -8,7 +8,7 @@ target_link_libraries(test_mesh_3 PRIVATE vmo_tools)
 add_test(NAME mesh_3 COMMAND test_mesh_3 ${VMO_DATA_DIR}/meshes/hand.off)
 
 add_executable(test_surface test_surface.cpp)
-target_link_libraries(test_surface PRIVATE VariationalMeshOptimization)
+target_link_libraries(test_surface PRIVATE VariationalMeshOptimization vmo_build_flags)
 add_test(NAME surface COMMAND test_surface ${VMO_DATA_DIR})
 
 if(TARGET vmo)

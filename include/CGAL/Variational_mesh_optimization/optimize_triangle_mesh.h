@@ -32,20 +32,19 @@ namespace internal {
 // faces form more than one fan (a pinch). The message names the first culprit.
 inline void check_triangle_surface(std::size_t number_of_points, const std::vector<std::array<std::uint32_t, 3>>& faces)
 {
-  std::vector<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t, bool>> uses; // (a, b, face, forward), a < b
-  uses.reserve(3 * faces.size());
   for(std::size_t f = 0; f < faces.size(); ++f)
   {
     const auto& t = faces[f];
     if(t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
       throw std::invalid_argument("triangle " + std::to_string(f) + " repeats a vertex");
-    for(int i = 0; i < 3; ++i)
-    {
-      const std::uint32_t a = t[i], b = t[(i + 1) % 3];
-      uses.emplace_back((std::min)(a, b), (std::max)(a, b), std::uint32_t(f), a < b);
-    }
   }
-  std::sort(uses.begin(), uses.end());
+  const std::vector<Edge_use> uses = sorted_edge_uses(number_of_points, faces);
+  auto forward = [&](const Edge_use& u) { // whether u's face runs from a to b
+    const auto& t = faces[u.face];
+    for(int i = 0; i < 3; ++i)
+      if(t[i] == u.a) return t[(i + 1) % 3] == u.b;
+    return false;
+  };
   // Union of the faces around each vertex across their shared edges.
   std::vector<std::uint32_t> parent(3 * faces.size()); // corner = 3 * face + i
   for(std::size_t c = 0; c < parent.size(); ++c) parent[c] = std::uint32_t(c);
@@ -61,17 +60,18 @@ inline void check_triangle_surface(std::size_t number_of_points, const std::vect
   for(std::size_t i = 0; i < uses.size();)
   {
     std::size_t j = i + 1;
-    while(j < uses.size() && std::get<0>(uses[j]) == std::get<0>(uses[i]) && std::get<1>(uses[j]) == std::get<1>(uses[i])) ++j;
-    const std::uint32_t a = std::get<0>(uses[i]), b = std::get<1>(uses[i]);
-    const std::string edge = "edge (" + std::to_string(a) + ", " + std::to_string(b) + ")";
+    while(j < uses.size() && uses[j].a == uses[i].a && uses[j].b == uses[i].b) ++j;
+    const std::uint32_t a = uses[i].a, b = uses[i].b;
     if(j - i > 2)
-      throw std::invalid_argument(edge + " is shared by " + std::to_string(j - i) + " triangles: the surface is not manifold");
+      throw std::invalid_argument("edge (" + std::to_string(a) + ", " + std::to_string(b) + ") is shared by " +
+                                  std::to_string(j - i) + " triangles: the surface is not manifold");
     if(j - i == 2)
     {
-      const std::uint32_t f = std::get<2>(uses[i]), g = std::get<2>(uses[i + 1]);
-      if(std::get<3>(uses[i]) == std::get<3>(uses[i + 1]))
-        throw std::invalid_argument("triangles " + std::to_string(f) + " and " + std::to_string(g) + " traverse " + edge +
-                                    " in the same direction: the surface is not consistently oriented");
+      const std::uint32_t f = uses[i].face, g = uses[i + 1].face;
+      if(forward(uses[i]) == forward(uses[i + 1]))
+        throw std::invalid_argument("triangles " + std::to_string(f) + " and " + std::to_string(g) + " traverse edge (" +
+                                    std::to_string(a) + ", " + std::to_string(b) +
+                                    ") in the same direction: the surface is not consistently oriented");
       for(std::uint32_t v : {a, b}) parent[find(corner_of(f, v))] = find(corner_of(g, v));
     }
     i = j;

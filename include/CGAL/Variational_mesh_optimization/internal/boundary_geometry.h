@@ -25,6 +25,7 @@
 #ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_BOUNDARY_GEOMETRY_H
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_BOUNDARY_GEOMETRY_H
 
+#include <CGAL/Variational_mesh_optimization/internal/parallel.h>
 #include <CGAL/Variational_mesh_optimization/internal/vec3.h>
 
 #include <CGAL/AABB_segment_primitive.h>
@@ -93,6 +94,47 @@ inline void symmetric_eigen(const Sym3& s, double value[3], Vec3 vector[3])
     value[i] = a[order[i]][order[i]];
     vector[i] = Vec3{v[0][order[i]], v[1][order[i]], v[2][order[i]]};
   }
+}
+
+/// One use of an edge (a, b), a < b, by a face.
+struct Edge_use
+{
+  std::uint32_t a, b, face;
+};
+
+/// Every edge use of the triangles `faces` (vertices below `n`), ordered by
+/// (a, b, face): a counting sort on a, then each vertex's few uses by b (a
+/// stable sort keeps the faces in order). Linear, where a sort of all uses
+/// cost surfaces a quarter of their setup.
+inline std::vector<Edge_use> sorted_edge_uses(std::size_t n, const std::vector<std::array<std::uint32_t, 3>>& faces)
+{
+  std::vector<std::uint32_t> start(n + 1, 0);
+  for(const auto& t : faces)
+    for(int i = 0; i < 3; ++i) ++start[(std::min)(t[i], t[(i + 1) % 3]) + 1];
+  for(std::size_t v = 0; v < n; ++v) start[v + 1] += start[v];
+  std::vector<Edge_use> uses(start[n]);
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+  for(std::size_t f = 0; f < faces.size(); ++f)
+    for(int i = 0; i < 3; ++i)
+    {
+      const std::uint32_t a = faces[f][i], b = faces[f][(i + 1) % 3];
+      const std::uint32_t lo = (std::min)(a, b);
+      uses[fill[lo]++] = Edge_use{lo, (std::max)(a, b), std::uint32_t(f)};
+    }
+  auto by_b = [](const Edge_use& x, const Edge_use& y) { return x.b < y.b; };
+  for(std::size_t v = 0; v < n; ++v)
+  {
+    Edge_use* first = uses.data() + start[v];
+    Edge_use* last = uses.data() + start[v + 1];
+    if(last - first > 32)
+    {
+      std::stable_sort(first, last, by_b);
+      continue;
+    }
+    for(Edge_use* i = first + 1; i < last; ++i) // insertion sort: stable, no buffer
+      for(Edge_use* j = i; j > first && by_b(*j, *(j - 1)); --j) std::swap(*j, *(j - 1));
+  }
+  return uses;
 }
 
 /// What a front end knows about the boundary of its mesh.
@@ -172,16 +214,7 @@ public:
     }
 
     // Feature edges and patches.
-    std::vector<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t>> uses; // (a, b, face), a < b
-    uses.reserve(3 * nf);
-    for(std::size_t f = 0; f < nf; ++f)
-      for(int i = 0; i < 3; ++i)
-      {
-        std::uint32_t a = d.faces[f][i], b = d.faces[f][(i + 1) % 3];
-        if(a > b) std::swap(a, b);
-        uses.emplace_back(a, b, std::uint32_t(f));
-      }
-    std::sort(uses.begin(), uses.end());
+    const std::vector<Edge_use> uses = sorted_edge_uses(n, d.faces);
     std::vector<std::uint32_t> parent(nf);
     for(std::size_t f = 0; f < nf; ++f) parent[f] = std::uint32_t(f);
     const long long detected = LLONG_MIN;
@@ -189,11 +222,11 @@ public:
     for(std::size_t i = 0; i < uses.size();)
     {
       std::size_t j = i + 1;
-      while(j < uses.size() && std::get<0>(uses[j]) == std::get<0>(uses[i]) && std::get<1>(uses[j]) == std::get<1>(uses[i])) ++j;
+      while(j < uses.size() && uses[j].a == uses[i].a && uses[j].b == uses[i].b) ++j;
       bool feature = j - i != 2;
       if(!feature)
       {
-        const std::uint32_t f0 = std::get<2>(uses[i]), f1 = std::get<2>(uses[i + 1]);
+        const std::uint32_t f0 = uses[i].face, f1 = uses[i + 1].face;
         feature = face_label(f0) != face_label(f1);
         // Consistently oriented neighbours traverse their edge in opposite
         // directions; faces of an interface may be oriented either way, so
@@ -201,12 +234,12 @@ public:
         if(!feature && d.detect_feature_edges)
         {
           double c = dot(area[f0], area[f1]) / std::sqrt(squared_length(area[f0]) * squared_length(area[f1]));
-          if(same_direction(d.faces[f0], d.faces[f1], std::get<0>(uses[i]), std::get<1>(uses[i]))) c = -c;
+          if(same_direction(d.faces[f0], d.faces[f1], uses[i].a, uses[i].b)) c = -c;
           feature = !(c >= cos_feature);
         }
         if(!feature) parent[find(parent, f0)] = find(parent, f1);
       }
-      if(feature) features.emplace_back(std::get<0>(uses[i]), std::get<1>(uses[i]), detected);
+      if(feature) features.emplace_back(uses[i].a, uses[i].b, detected);
       i = j;
     }
     for(std::size_t e = 0; e < d.marked_edges.size(); ++e)
@@ -238,24 +271,33 @@ public:
         if(number[r] < 0) number[r] = patches++;
         patch[f] = number[r];
       }
+      // Each patch's faces, in order; its triangles are made with its tree.
+      patch_face_offsets_.assign(std::size_t(patches) + 1, 0);
+      for(std::size_t f = 0; f < nf; ++f) ++patch_face_offsets_[std::size_t(patch[f]) + 1];
+      for(int q = 0; q < patches; ++q) patch_face_offsets_[q + 1] += patch_face_offsets_[q];
+      patch_faces_.resize(nf);
+      face_in_patch_.resize(nf);
+      std::vector<std::uint32_t> fill(patch_face_offsets_.begin(), patch_face_offsets_.end() - 1);
+      for(std::size_t f = 0; f < nf; ++f)
+      {
+        face_in_patch_[f] = fill[patch[f]] - patch_face_offsets_[patch[f]];
+        patch_faces_[fill[patch[f]]++] = std::uint32_t(f);
+      }
       patch_triangles_.resize(patches);
-      patch_normals_.resize(patches);
     }
 
     // Per vertex: normal tensor, patch, feature edges.
     std::vector<Sym3> tensor(n, Sym3{0, 0, 0, 0, 0, 0});
     std::vector<int> vertex_patch(n, -1);
     std::vector<char> several_patches(n, 0), on_face(n, 0);
+    face_normal_.resize(nf);
     auto P = [&](std::uint32_t v) { return K::Point_3(points[v][0], points[v][1], points[v][2]); };
     for(std::size_t f = 0; f < nf; ++f)
     {
       const double len = std::sqrt(squared_length(area[f]));
       const Vec3 unit = len > 0 ? (1.0 / len) * area[f] : Vec3{0, 0, 0};
       const auto& t = d.faces[f];
-      face_in_patch_.push_back(std::uint32_t(patch_triangles_[patch[f]].size()));
-      patch_triangles_[patch[f]].push_back(K::Triangle_3(P(t[0]), P(t[1]), P(t[2])));
-      patch_normals_[patch[f]].push_back(unit);
-      face_normal_.push_back(unit);
+      face_normal_[f] = unit;
       for(std::uint32_t v : t)
       {
         add_outer(tensor[v], 0.5 * len, unit);
@@ -277,11 +319,10 @@ public:
       return std::get<0>(features[e]) == v ? std::get<1>(features[e]) : std::get<0>(features[e]);
     };
 
-    // Classes.
+    // Classes (each vertex on its own: in parallel).
     const double cos_turn = std::cos(curve_corner_angle * pi / 180);
-    for(std::size_t v = 0; v < n; ++v)
-    {
-      if(!on_face[v] && feature_count[v] == 0) continue;
+    parallel_for_each_index(n, [&](std::size_t v) {
+      if(!on_face[v] && feature_count[v] == 0) return;
       double lambda[3];
       Vec3 axis[3];
       symmetric_eigen(tensor[v], lambda, axis);
@@ -314,7 +355,7 @@ public:
       }
       class_[v] = c;
       if(motion[v] != 0) motion[v] = c == SURFACE ? (tolerance_ > 0 ? 3 : 2) : c == CURVE ? 1 : 0;
-    }
+    });
     // Local projection: each input face's patch, each vertex's input faces,
     // and per surface vertex the face it was last projected onto.
     face_patch_ = patch;
@@ -474,7 +515,7 @@ public:
                         : tree.closest_point_and_primitive(q, std::make_pair(K().construct_projected_point_3_object()(triangles[h], q),
                                                                              triangles.begin() + h));
       h = std::uint32_t(hit.second - triangles.begin());
-      frame = patch_normals_[home_[v]][h];
+      frame = face_normal_[patch_faces_[patch_face_offsets_[home_[v]] + h]];
       return Vec3{hit.first.x(), hit.first.y(), hit.first.z()};
     }
     if(class_[v] == CURVE)
@@ -489,9 +530,10 @@ public:
   }
 
   /// Distance from vertex v at `p` to its input geometry (0 off the boundary
-  /// and at corners). Not thread-safe (the walk updates v's hint).
+  /// and at corners). One thread at a time per vertex (the walk updates v's hint).
   double distance_to_input(std::uint32_t v, const Vec3& p) const
   {
+    if(p == input_points_[v]) return 0; // its input position lies on its input
     const K::Point_3 q(p[0], p[1], p[2]);
     if(class_[v] == SURFACE)
     {
@@ -508,10 +550,9 @@ public:
   /// Largest distance from a surface or curve vertex to its input geometry.
   double max_distance_to_input(const std::vector<Vec3>& points) const
   {
-    double worst = 0;
-    for(std::size_t v = 0; v < points.size(); ++v)
-      worst = (std::max)(worst, distance_to_input(std::uint32_t(v), points[v]));
-    return worst;
+    return parallel_reduce_index(
+      points.size(), 0.0, [&](std::size_t v) { return distance_to_input(std::uint32_t(v), points[v]); },
+      [](double a, double b) { return (std::max)(a, b); });
   }
 
 private:
@@ -520,6 +561,14 @@ private:
   const Triangle_tree& patch_tree(std::size_t p) const
   {
     std::call_once(patch_tree_built_[p], [&] {
+      Triangles& triangles = patch_triangles_[p];
+      triangles.reserve(patch_face_offsets_[p + 1] - patch_face_offsets_[p]);
+      auto P = [&](std::uint32_t v) { return K::Point_3(input_points_[v][0], input_points_[v][1], input_points_[v][2]); };
+      for(std::uint32_t i = patch_face_offsets_[p]; i < patch_face_offsets_[p + 1]; ++i)
+      {
+        const auto& t = faces_[patch_faces_[i]];
+        triangles.push_back(K::Triangle_3(P(t[0]), P(t[1]), P(t[2])));
+      }
       auto tree = std::make_unique<Triangle_tree>(patch_triangles_[p].begin(), patch_triangles_[p].end());
       tree->accelerate_distance_queries();
       tree->closest_point(patch_triangles_[p].front().vertex(0));
@@ -554,8 +603,9 @@ private:
       bool interior = false;
       Vec3 best = closest_on_face(f, p, &interior);
       // Inside the face: its neighbours could only be closer across a
-      // crease, and any point of the patch keeps v on the input.
-      if(interior)
+      // crease, and any point of the patch keeps v on the input. On it (p
+      // is a corner, as at the start): no face is closer.
+      if(interior || (p[0] == best[0] && p[1] == best[1] && p[2] == best[2]))
       {
         hint_[v] = f;
         point = best;
@@ -799,8 +849,8 @@ private:
   double deviation_bound_ = std::numeric_limits<double>::infinity(); // a distance
   std::vector<int> home_; // patch of a surface vertex, curve of a curve vertex
   std::vector<Vec3> frames_;
-  std::vector<Triangles> patch_triangles_;
-  std::vector<std::vector<Vec3>> patch_normals_;
+  std::vector<std::uint32_t> patch_face_offsets_, patch_faces_; // the faces of each patch
+  mutable std::vector<Triangles> patch_triangles_;                // each made with its tree
   std::vector<Segments> curve_segments_;
   mutable std::vector<std::unique_ptr<Triangle_tree>> patch_trees_; // each built on first use
   mutable std::vector<std::unique_ptr<Segment_tree>> curve_trees_;

@@ -120,6 +120,7 @@ struct Result
   VMO::Triangle_mesh_quality q;
   double seconds = 0, hausdorff = 0;
   std::size_t flipped = 0;
+  std::size_t iterations = 0; // ours: iterations run
 };
 
 std::vector<std::array<double, 3>> point_array(const Surface& sm)
@@ -216,7 +217,7 @@ int main(int argc, char** argv)
   std::ostringstream md;
   md << "| surface | vertices | method | min angle | max angle | < 10° | > 160° | Hausdorff / diag | flips | flat | seconds |\n"
      << "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
-  int passed = 0, failed = 0;
+  int passed = 0, passed_timed = 0, failed = 0;
   std::string verdicts;
   for(Case& c : cases)
   {
@@ -235,16 +236,21 @@ int main(int argc, char** argv)
     start.q = VMO::triangle_mesh_quality(point_array(c.start), triangle_array(c.start));
     row("start", start);
 
-    auto run_ours = [&](double mu, int run_iterations) {
+    // time_limit: maximum_running_time, 0 for none.
+    auto run_ours = [&](double mu, int run_iterations, double time_limit = 0) {
       Surface sm = c.start;
       Edge_flags sharp = sharp_edges(sm);
       const double t0 = now();
-      CGAL::variational_optimize_surface_mesh(
-        sm, VMO::parameters::mu(mu, CGAL::parameters::number_of_iterations(run_iterations).edge_is_constrained_map(sharp))
+      const VMO::Optimization_result result = CGAL::variational_optimize_surface_mesh(
+        sm, VMO::parameters::mu(mu, CGAL::parameters::number_of_iterations(run_iterations)
+                                      .maximum_running_time(time_limit)
+                                      .edge_is_constrained_map(sharp))
               .deviation_tolerance(deviation));
       const double t = now() - t0;
       sm.remove_property_map(sharp);
-      return measure(c.start, sm, t, diagonal);
+      Result r = measure(c.start, sm, t, diagonal);
+      r.iterations = result.history.size() - 1;
+      return r;
     };
     const Result conformal = run_ours(1.0, iterations), isometric = run_ours(0.5, iterations);
     row("vmo conformal", conformal);
@@ -282,6 +288,15 @@ int main(int argc, char** argv)
       conformal_once = run_ours(1.0, 1);
       row("vmo conformal, 1 iteration", conformal_once);
     }
+    // Where ours takes longer, the same run given angle smoothing's time as
+    // its limit: quality at equal time.
+    Result conformal_timed;
+    const bool timed = conformal.seconds > angle.seconds;
+    if(timed)
+    {
+      conformal_timed = run_ours(1.0, iterations, angle.seconds);
+      row("vmo conformal, angle smoothing's time", conformal_timed);
+    }
     Result relaxation;
     {
       Surface sm = c.start;
@@ -297,10 +312,12 @@ int main(int argc, char** argv)
     // no larger distance than angle smoothing, no invalid triangle, no more time.
     const double best_min = (std::max)(angle.q.min_angle, relaxation.q.min_angle);
     const double best_max = (std::min)(angle.q.max_angle, relaxation.q.max_angle);
-    const bool ok = conformal.q.min_angle >= best_min && conformal.q.max_angle <= best_max &&
-                    conformal.hausdorff <= angle.hausdorff * 1.0000001 && conformal.flipped == 0 &&
-                    conformal.q.degenerate == 0 && conformal.seconds <= angle.seconds;
-    (ok ? passed : failed)++;
+    auto meets = [&](const Result& r) {
+      return r.q.min_angle >= best_min && r.q.max_angle <= best_max && r.hausdorff <= angle.hausdorff * 1.0000001 &&
+             r.flipped == 0 && r.q.degenerate == 0 && r.seconds <= angle.seconds;
+    };
+    const bool ok = meets(conformal), ok_timed = !ok && timed && meets(conformal_timed);
+    (ok ? passed : ok_timed ? passed_timed : failed)++;
     char verdict[512];
     std::snprintf(verdict, sizeof verdict,
                   "%s: %s (conformal %.2f / %.2f vs best CGAL %.2f / %.2f; Hausdorff %.2e vs %.2e; %.3f s vs %.3f s)",
@@ -308,6 +325,17 @@ int main(int argc, char** argv)
                   conformal.q.max_angle, best_min, best_max, conformal.hausdorff, angle.hausdorff, conformal.seconds,
                   angle.seconds);
     std::string line = verdict;
+    if(timed)
+    {
+      std::snprintf(verdict, sizeof verdict,
+                    "; given angle smoothing's %.3f s as its time limit, vmo %s: %.2f / %.2f, %zu under 10°, "
+                    "Hausdorff %.2e, iterations run: %zu, %.3f s",
+                    angle.seconds, meets(conformal_timed) ? "meets the targets" : "misses a target",
+                    conformal_timed.q.min_angle, conformal_timed.q.max_angle,
+                    conformal_timed.q.triangles_with_min_angle_below_10, conformal_timed.hausdorff,
+                    conformal_timed.iterations, conformal_timed.seconds);
+      line += verdict;
+    }
     if(angle_stopped_early)
     {
       std::snprintf(verdict, sizeof verdict,
@@ -329,7 +357,8 @@ int main(int argc, char** argv)
     f.close();
     if(!f || std::rename(tmp.c_str(), out.c_str()) != 0) { std::fprintf(stderr, "cannot write %s\n", out.c_str()); return 1; }
   }
-  std::printf("%d surfaces meet the targets, %d miss one\n", passed, failed);
+  std::printf("%d surfaces meet the targets, %d more at angle smoothing's time, %d miss one\n", passed, passed_timed,
+              failed);
   // Validity is not negotiable; the comparison is reported, not enforced.
   return 0;
 }

@@ -926,6 +926,28 @@ static void test_constrained_vertices_stay()
   CHECK(some_moved);
 }
 
+// maximum_running_time counts from the call: a limit shorter than the setup
+// stops the run before its first iteration, with the mesh as it was; a
+// generous one lets every iteration run.
+static void test_time_limit()
+{
+  Lattice m = jittered_lattice(5, 0.4);
+  const auto start = m.points;
+  const VMO::Optimization_result none = VMO::optimize_tetrahedral_mesh(
+    m.points, m.tets, CGAL::parameters::maximum_running_time(1e-9).number_of_iterations(5));
+  CHECK(none.code == CGAL::TIME_LIMIT_REACHED);
+  CHECK(none.history.size() == 1);
+  CHECK(m.points == start);
+  const VMO::Optimization_result all = VMO::optimize_tetrahedral_mesh(
+    m.points, m.tets,
+    VMO::parameters::convergence_tolerance(0.0).maximum_running_time(1000.0).number_of_iterations(3));
+  CHECK(all.code == CGAL::MAX_ITERATION_NUMBER_REACHED);
+  CHECK(all.history.size() == 4);
+  bool increasing = true;
+  for(std::size_t i = 1; i < all.history.size(); ++i) increasing = increasing && all.history[i].seconds >= all.history[i - 1].seconds;
+  CHECK(increasing);
+}
+
 static void test_parameter_orders()
 {
   Lattice a = jittered_lattice(4, 0.4), b = a;
@@ -1216,7 +1238,7 @@ static void test_surface_open_square()
   surface_angles(s, min1, max1);
   CHECK(count_flipped(start, s) == 0);
   CHECK_MSG(min1 > min0 + 5, "open square: min angle %.2f -> %.2f", min0, min1);
-  CHECK(r.fixed_vertices == 4 && r.curve_vertices == std::size_t(4 * (n - 1)));
+  CHECK_MSG(r.fixed_vertices == 4 && r.curve_vertices == std::size_t(4 * (n - 1)), "fixed %zu curve %zu surface %zu free %zu code %d its %zu", r.fixed_vertices, r.curve_vertices, r.surface_vertices, r.free_vertices, int(r.code), r.history.size());
   bool in_plane = true, on_sides = true, corners = true, border_moved = false;
   for(int j = 0; j <= n; ++j)
     for(int i = 0; i <= n; ++i)
@@ -1289,5 +1311,6 @@ int main()
   test_surface_sphere();
   test_surface_open_square();
   test_surface_bad_input_is_rejected();
+  test_time_limit(); // last: the tests above draw their inputs from one random sequence
   return vmo_test::finish();
 }

@@ -44,7 +44,7 @@ struct Iteration_report
   double min_angle = 0;
   double max_angle = 0;
   std::size_t moved_vertices = 0;  ///< vertices that moved in this iteration
-  double seconds = 0;              ///< since the start of the run
+  double seconds = 0;              ///< since the call began (the front end's setup included)
 };
 
 /// How a direction is chosen for each vertex.
@@ -98,7 +98,13 @@ struct Kernel_options
   // degrees and cut those under 10 degrees by a third.
   double exponent = 2.0;
   int max_iterations = 10;
-  double time_limit = 0;           // seconds; 0 means none
+  // Seconds from `start`; 0 means none. A front end's options are made when
+  // it is called, so its setup counts. An iteration (or the end's polish)
+  // that the last iteration's duration says would end past the limit is not
+  // started: the run returns within the limit, give or take its first
+  // iteration.
+  double time_limit = 0;
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
   double convergence = 1e-4;       // relative decrease of energy below which the run stops
   bool worst_element_guard = true; // never lower the worst angle among movable elements
   double keep_fraction = 0.1;      // an element keeps at least this fraction of its size in a step
@@ -200,7 +206,7 @@ public:
 
   Optimization_result run(const Kernel_options& options)
   {
-    const auto start = std::chrono::steady_clock::now();
+    const auto start = options.start;
     auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
     opt_ = options;
     Optimization_result result;
@@ -232,9 +238,12 @@ public:
 
     result.code = MAX_ITERATION_NUMBER_REACHED;
     int quiet_iterations = 0;
+    double last_iteration_seconds = 0;
+    // Whether a step that takes as long as the last iteration would end past the limit.
+    auto out_of_time = [&] { return opt_.time_limit > 0 && seconds() + last_iteration_seconds >= opt_.time_limit; };
     for(int it = 1; it <= opt_.max_iterations; ++it)
     {
-      if(opt_.time_limit > 0 && seconds() >= opt_.time_limit) { result.code = TIME_LIMIT_REACHED; break; }
+      if(out_of_time()) { result.code = TIME_LIMIT_REACHED; break; }
       const Iteration_report previous = result.history.back();
       compute_directions();
       control_steps();
@@ -245,6 +254,7 @@ public:
       report = measure(it);
       report.moved_vertices = moved;
       report.seconds = seconds();
+      last_iteration_seconds = report.seconds - previous.seconds;
       result.history.push_back(report);
       if(opt_.callback && !opt_.callback(report)) { result.code = BOUND_REACHED; break; }
       if(moved == 0) { result.code = CANT_IMPROVE_ANYMORE; break; }
@@ -259,8 +269,7 @@ public:
       { result.code = CONVERGENCE_REACHED; break; }
     }
     if((result.code == MAX_ITERATION_NUMBER_REACHED || result.code == CONVERGENCE_REACHED) &&
-       !(opt_.time_limit > 0 && seconds() >= opt_.time_limit) &&
-       opt_.polish_worst && opt_.polish_search && opt_.direction == Direction_rule::NEWTON && polish_extremes())
+       !out_of_time() && opt_.polish_worst && opt_.polish_search && opt_.direction == Direction_rule::NEWTON && polish_extremes())
     {
       // The last iteration's report, with the polished extremes.
       Iteration_report last = measure(int(result.history.size()) - 1);

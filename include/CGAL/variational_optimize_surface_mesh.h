@@ -12,7 +12,9 @@
 #include <CGAL/number_utils.h>
 #include <CGAL/property_map.h>
 
+#include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -46,6 +48,7 @@ template <class TriangleMesh, class NamedParameters = parameters::Default_named_
 Variational_mesh_optimization::Optimization_result
 variational_optimize_surface_mesh(TriangleMesh& tm, const NamedParameters& np = parameters::default_values())
 {
+  const auto start = std::chrono::steady_clock::now();
   using parameters::choose_parameter;
   using parameters::get_parameter;
   using vertex_descriptor = typename boost::graph_traits<TriangleMesh>::vertex_descriptor;
@@ -98,11 +101,18 @@ variational_optimize_surface_mesh(TriangleMesh& tm, const NamedParameters& np = 
 
   // The arrays front reads the first value of a parameter: put the index-based
   // constraint map and feature edges in front of the user's parameters.
+  // A time limit counts from this call: the arrays front gets what is left.
   auto fixed_map = make_property_map(fixed);
   const Named_function_parameters<decltype(fixed_map), internal_np::vertex_is_constrained_t, NamedParameters> with_fixed(
     fixed_map, np);
+  const double time_limit = choose_parameter(get_parameter(np, internal_np::maximum_running_time), 0.0);
+  const double time_left =
+    time_limit > 0 ? (std::max)(1e-12, time_limit - std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count())
+                   : 0.0;
+  const Named_function_parameters<double, internal_np::maximum_running_time_t, decltype(with_fixed)> with_time(time_left,
+                                                                                                             with_fixed);
   Variational_mesh_optimization::Optimization_result result = Variational_mesh_optimization::optimize_triangle_mesh(
-    points, triangles, Variational_mesh_optimization::parameters::feature_edges(std::cref(feature_edges), with_fixed));
+    points, triangles, Variational_mesh_optimization::parameters::feature_edges(std::cref(feature_edges), with_time));
   for(std::size_t i = 0; i < n; ++i)
     put(vpm, vertex_of[i], gt.construct_point_3_object()(points[i][0], points[i][1], points[i][2]));
   return result;

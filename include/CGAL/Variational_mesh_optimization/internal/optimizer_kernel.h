@@ -100,9 +100,10 @@ struct Kernel_options
   int max_iterations = 10;
   // Seconds from `start`; 0 means none. A front end's options are made when
   // it is called, so its setup counts. An iteration (or the end's polish)
-  // that the last iteration's duration says would end past the limit is not
-  // started: the run returns within the limit, give or take its first
-  // iteration.
+  // is started only if 1.25 times the last iteration's duration fits in
+  // what is left (iterations slow down a little as the run goes: on CGAL's
+  // dragon surface, from 18 to 26 ms), so the run returns within the limit,
+  // give or take its first iteration.
   double time_limit = 0;
   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
   double convergence = 1e-4;       // relative decrease of energy below which the run stops
@@ -239,8 +240,8 @@ public:
     result.code = MAX_ITERATION_NUMBER_REACHED;
     int quiet_iterations = 0;
     double last_iteration_seconds = 0;
-    // Whether a step that takes as long as the last iteration would end past the limit.
-    auto out_of_time = [&] { return opt_.time_limit > 0 && seconds() + last_iteration_seconds >= opt_.time_limit; };
+    // Whether a step a little longer than the last iteration would end past the limit.
+    auto out_of_time = [&] { return opt_.time_limit > 0 && seconds() + 1.25 * last_iteration_seconds >= opt_.time_limit; };
     for(int it = 1; it <= opt_.max_iterations; ++it)
     {
       if(out_of_time()) { result.code = TIME_LIMIT_REACHED; break; }

@@ -32,7 +32,7 @@
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Simple_cartesian.h>
 
 #include <algorithm>
 #include <array>
@@ -177,7 +177,10 @@ struct Boundary_description
 
 class Boundary_geometry
 {
-  using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+  // The search trees only find closest points (constructions, inexact in
+  // any kernel): plain doubles spare their box tests the filtered exact
+  // predicates, which were a third of a sliding tetrahedral run.
+  using K = CGAL::Simple_cartesian<double>;
   using Triangles = std::vector<K::Triangle_3>;
   using Segments = std::vector<K::Segment_3>;
   using Triangle_tree = CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_triangle_primitive<K, Triangles::const_iterator>>>;

@@ -758,8 +758,9 @@ static void test_symmetric_eigen()
 }
 
 // Vertex classes on a cone: a steep apex is a corner by the normal tensor
-// even though no edge is sharp; a flat apex is a surface vertex; the border
-// of the open cone is a feature curve.
+// even though no edge is sharp (or, with a cone-tip tolerance, a surface
+// vertex whose moves are bounded); a flat apex is a surface vertex; the
+// border of the open cone is a feature curve.
 static void test_boundary_classes_on_a_cone()
 {
   for(double height : {1.0, 0.15})
@@ -785,6 +786,22 @@ static void test_boundary_classes_on_a_cone()
     Vec3 frame;
     const Vec3 q = g.closest_point(1, Vec3{1.2, 0.05, 0.3}, frame);
     CHECK(std::abs(q[2]) < 1e-15 && std::abs(frame[2]) < 1e-15 && std::abs(squared_length(frame) - 1) < 1e-12);
+    if(height < 0.5) continue;
+    // With a cone-tip tolerance the steep apex slides on the cone, as far
+    // as its star stays within the bound: a move down one side (to a point
+    // of the cone) is refused with a tight bound and kept with a loose one.
+    for(double tolerance : {0.001, 10.0})
+    {
+      Boundary_description tip = d;
+      tip.cone_tip_tolerance = tolerance;
+      std::vector<std::uint8_t> tip_motion(points.size(), 3);
+      Boundary_geometry h(points, tip, tip_motion);
+      CHECK(h.vertex_class(0) == Boundary_geometry::SURFACE && tip_motion[0] == 2);
+      const Vec3 down{0.3, 0.0, 0.7}; // on the side of the cone (radius 1 - z)
+      const Vec3 moved = h.project(0, down, frame);
+      if(tolerance < 1) CHECK(moved == points[0]);
+      else CHECK_MSG(squared_length(moved - down) < 1e-4, "apex at (%g, %g, %g)", moved[0], moved[1], moved[2]);
+    }
   }
 }
 

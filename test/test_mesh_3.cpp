@@ -3,7 +3,8 @@
 // finite cell with CGAL's exact predicate, fixed vertices and connectivity
 // kept, worst angle raised), the worst-element guard on an already optimized
 // Mesh_3 mesh, the array front end on random Delaunay tetrahedralizations,
-// and sliding on a Mesh_3 mesh with protected features (fandisk).
+// and sliding on Mesh_3 meshes of fandisk, with its features protected and
+// without (the vertices at its sharp edges then slide under a deviation bound).
 #include "mesh_generation.h"
 #include "test_support.h"
 
@@ -14,6 +15,7 @@
 #include <CGAL/Delaunay_triangulation_3.h>
 #include <CGAL/Mesh_3/min_dihedral_angle.h>
 #include <CGAL/Mesh_3/radius_ratio.h>
+#include <CGAL/Variational_mesh_optimization/internal/boundary_geometry.h>
 #include <CGAL/Variational_mesh_optimization/optimize_tetrahedral_mesh.h>
 #include <CGAL/Variational_mesh_optimization/tetrahedral_mesh_quality.h>
 #include <CGAL/variational_optimize_mesh_3.h>
@@ -35,6 +37,19 @@ using Point = K::Point_3;
 using vmo_tools::C3T3;
 
 static VMO::Point_array to_array(const Point& p) { return {p.x(), p.y(), p.z()}; }
+
+// Reads a closed surface; a file that cannot be read is a failed check.
+static bool read_surface_or_fail(const std::string& file, vmo_tools::Surface& surface)
+{
+  try { surface = vmo_tools::read_closed_surface(file); }
+  catch(const std::exception& e)
+  {
+    std::printf("%s\n", e.what());
+    CHECK(false);
+    return false;
+  }
+  return true;
+}
 
 // Our per-tetrahedron measures agree with CGAL's on every cell of a mesh.
 static void test_quality_measures_match_cgal(const C3T3& c3t3)
@@ -405,13 +420,7 @@ static void test_random_delaunay_meshes()
 static void test_c3t3_with_features(const std::string& file)
 {
   vmo_tools::Surface surface;
-  try { surface = vmo_tools::read_closed_surface(file); }
-  catch(const std::exception& e)
-  {
-    std::printf("%s\n", e.what());
-    CHECK(false);
-    return;
-  }
+  if(!read_surface_or_fail(file, surface)) return;
   const double diagonal = vmo_tools::bounding_box_diagonal(surface), size = diagonal / 30;
   vmo_tools::Feature_c3t3 fixed, sliding;
   vmo_tools::make_raw_mesh_3_with_features(surface, size, fixed);
@@ -472,17 +481,108 @@ static void test_c3t3_with_features(const std::string& file)
               f.min_angle_all, f.max_angle_all, s.min_angle_all, s.max_angle_all);
 }
 
+// Fandisk meshed as a smooth domain (no protected features): Mesh_3's
+// facets cut its sharp edges, and vertices there have normals spread like a
+// cone tip but no feature edge. They slide (they used to stay), and the
+// deviation bound keeps the boundary from cutting the sharp edges further:
+// the result's boundary facets (sampled) stay within the bound of the input
+// facets, and each such vertex's input position within it of the result.
+static void test_sharp_object_meshed_smooth(const std::string& file)
+{
+  vmo_tools::Surface surface;
+  if(!read_surface_or_fail(file, surface)) return;
+  const double diagonal = vmo_tools::bounding_box_diagonal(surface);
+  C3T3 fixed, sliding;
+  vmo_tools::make_raw_mesh_3(surface, diagonal / 30, fixed);
+  vmo_tools::make_raw_mesh_3(surface, diagonal / 30, sliding);
+  auto& tr = sliding.triangulation();
+  // The input boundary, and its vertices' classes as the geometry sees them
+  // with cone tips kept as corners.
+  std::map<C3T3::Vertex_handle, std::uint32_t> id;
+  std::vector<VMO::internal::Vec3> points;
+  std::vector<C3T3::Vertex_handle> handles;
+  VMO::internal::Boundary_description d;
+  using Triangle = K::Triangle_3;
+  std::vector<Triangle> input;
+  double edge_sum = 0;
+  for(auto f = sliding.facets_in_complex_begin(); f != sliding.facets_in_complex_end(); ++f)
+  {
+    const Triangle t = tr.triangle(*f);
+    input.push_back(t);
+    std::array<std::uint32_t, 3> face;
+    for(int k = 0, j = 0; k < 4; ++k)
+    {
+      if(k == f->second) continue;
+      const auto v = f->first->vertex(k);
+      auto it = id.find(v);
+      if(it == id.end())
+      {
+        it = id.emplace(v, std::uint32_t(points.size())).first;
+        points.push_back(to_array(tr.point(v).point()));
+        handles.push_back(v);
+      }
+      face[j++] = it->second;
+    }
+    d.faces.push_back(face);
+    for(int k = 0; k < 3; ++k) edge_sum += std::sqrt(CGAL::squared_distance(t[k], t[(k + 1) % 3]));
+  }
+  const double mean_edge = edge_sum / (3.0 * input.size());
+  d.detect_feature_edges = false;
+  std::vector<std::uint8_t> motion(points.size(), 3);
+  const VMO::internal::Boundary_geometry classes(points, d, motion);
+  std::vector<C3T3::Vertex_handle> tips;
+  for(std::size_t v = 0; v < points.size(); ++v)
+    if(classes.vertex_class(v) == VMO::internal::Boundary_geometry::CORNER) tips.push_back(handles[v]);
+  std::map<C3T3::Vertex_handle, Point> start;
+  for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v) start[v] = tr.point(v).point();
+
+  CGAL::variational_optimize_mesh_3(fixed, CGAL::parameters::number_of_iterations(10));
+  CGAL::variational_optimize_mesh_3(sliding, VMO::parameters::fixed_boundary(false).number_of_iterations(10));
+  const Cell_record f = inspect(fixed), s = inspect(sliding);
+  CHECK(s.invalid_finite_cells == 0 && s.points_beyond_hull == 0);
+  std::size_t tips_moved = 0;
+  for(auto v : tips) tips_moved += tr.point(v).point() != start[v];
+  CHECK_MSG(tips.size() > 20 && tips_moved > tips.size() / 4, "%zu of %zu cone tips moved", tips_moved, tips.size());
+
+  using Primitive = CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>;
+  CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>> input_tree(input.begin(), input.end());
+  input_tree.accelerate_distance_queries();
+  std::vector<Triangle> result;
+  for(auto c = sliding.facets_in_complex_begin(); c != sliding.facets_in_complex_end(); ++c) result.push_back(tr.triangle(*c));
+  CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>> result_tree(result.begin(), result.end());
+  result_tree.accelerate_distance_queries();
+  double off_surface = 0, away = 0, uncovered = 0;
+  for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v)
+    if(sliding.in_dimension(v) == 2) off_surface = (std::max)(off_surface, std::sqrt(input_tree.squared_distance(tr.point(v).point())));
+  for(const Triangle& t : result) // centroids and quarters of the edges
+  {
+    away = (std::max)(away, std::sqrt(input_tree.squared_distance(CGAL::centroid(t))));
+    for(int k = 0; k < 3; ++k)
+      for(double w : {0.25, 0.5, 0.75})
+        away = (std::max)(away, std::sqrt(input_tree.squared_distance(t[k] + w * (t[(k + 1) % 3] - t[k]))));
+  }
+  for(auto v : tips) uncovered = (std::max)(uncovered, std::sqrt(result_tree.squared_distance(start[v])));
+  // The bound: 0.05 of the mean edge, three times that where the star is
+  // poor. It holds a cone tip's own input position (with the bound lifted,
+  // deviation_tolerance 10, one ended 0.17 edges off the result). The
+  // surface vertices around the sharp edges slide unbounded, on the
+  // facets that cut them: the facets move up to 0.13 edges off the input
+  // even with the cone tips held (deviation_tolerance 0); 0.18 here.
+  const double bound = 3 * 0.05 * mean_edge;
+  CHECK_MSG(off_surface <= 1e-6 * diagonal, "a surface vertex is %.3g off the input surface", off_surface);
+  CHECK_MSG(away <= 0.25 * mean_edge, "the boundary is %.3g (%.3g edges) off its input", away, away / mean_edge);
+  CHECK_MSG(uncovered <= bound, "a cone tip's input position is %.3g (%.3g edges) off the result", uncovered, uncovered / mean_edge);
+  CHECK_MSG(s.min_angle_all > f.min_angle_all, "min dihedral: fixed %.2f, sliding %.2f", f.min_angle_all, s.min_angle_all);
+  std::printf("smooth-domain fandisk: %zu of %zu cone tips moved; boundary within %.3f edges of the input, tips within "
+              "%.3f; min / max dihedral fixed %.2f / %.2f, sliding %.2f / %.2f\n", tips_moved, tips.size(), away / mean_edge,
+              uncovered / mean_edge, f.min_angle_all, f.max_angle_all, s.min_angle_all, s.max_angle_all);
+}
+
 int main(int argc, char** argv)
 {
   const std::string file = argc > 1 ? argv[1] : "hand.off";
   vmo_tools::Surface surface;
-  try { surface = vmo_tools::read_closed_surface(file); }
-  catch(const std::exception& e)
-  {
-    std::printf("%s\n", e.what());
-    CHECK(false);
-    return vmo_test::finish();
-  }
+  if(!read_surface_or_fail(file, surface)) return vmo_test::finish();
   const double size = vmo_tools::bounding_box_diagonal(surface) / 30;
   C3T3 c3t3;
   vmo_tools::make_raw_mesh_3(surface, size, c3t3);
@@ -494,6 +594,8 @@ int main(int argc, char** argv)
   test_c3t3_sliding(surface, size);
   test_random_delaunay_meshes();
   const std::size_t slash = file.find_last_of('/');
-  test_c3t3_with_features((slash == std::string::npos ? std::string() : file.substr(0, slash + 1)) + "fandisk.off");
+  const std::string folder = slash == std::string::npos ? std::string() : file.substr(0, slash + 1);
+  test_c3t3_with_features(folder + "fandisk.off");
+  test_sharp_object_meshed_smooth(folder + "fandisk.off");
   return vmo_test::finish();
 }

@@ -54,7 +54,9 @@ const char* usage_text =
   "Tetrahedral meshes are ASCII MEDIT files. By default boundary vertices slide on\n"
   "the input boundary: patches from the references of the Triangles and edges\n"
   "sharper than the feature angle (default 60 degrees), feature curves from patch\n"
-  "borders and the Edges section; Corners and RequiredVertices stay.\n"
+  "borders and the Edges section; Corners and RequiredVertices stay. Vertices where\n"
+  "the boundary is sharp but no feature edge passes slide too, their faces kept\n"
+  "within --deviation-tolerance (default 0.05 of the mean edge length) of the input.\n"
   "--fixed-boundary keeps every boundary vertex in place. --volume-tolerance is\n"
   "for tetrahedral meshes only.\n"
   "Triangle surfaces are .off, .obj, .ply, .stl files, or MEDIT files with\n"
@@ -220,7 +222,7 @@ struct Optimize_options
   double feature_angle = 60;
   double surface_tolerance = 0;   // absolute distance
   double volume_tolerance = 1e-3; // relative
-  double deviation_tolerance = 0.05; // surfaces: fraction of the mean edge length
+  double deviation_tolerance = 0.05; // fraction of the mean edge length of the input boundary
   std::string sizing = "neighbours"; // or "uniform", or an edge length
 };
 
@@ -302,6 +304,7 @@ Optimize_outcome optimize_in_place(Medit_mesh& mesh, const std::vector<std::arra
               .tetrahedron_subdomains(std::cref(mesh.tetrahedron_references))
               .surface_tolerance(o.surface_tolerance)
               .volume_tolerance(o.volume_tolerance)
+              .deviation_tolerance(o.deviation_tolerance)
               .iteration_callback(callback)
               .number_of_iterations(o.iterations)
               .maximum_running_time(o.time_limit)
@@ -329,7 +332,8 @@ std::string json_report(const Optimize_options& o, const Optimize_outcome& r)
     << ",\n  \"iterations_requested\": " << o.iterations << ",\n  \"fixed_boundary\": "
     << (o.fixed_boundary ? "true" : "false") << ",\n  \"projection\": " << (o.project ? "true" : "false")
     << ",\n  \"feature_angle\": " << o.feature_angle << ",\n  \"surface_tolerance\": " << o.surface_tolerance
-    << ",\n  \"volume_tolerance\": " << o.volume_tolerance << ",\n  \"sizing\": \"" << o.sizing
+    << ",\n  \"volume_tolerance\": " << o.volume_tolerance
+    << ",\n  \"deviation_tolerance\": " << o.deviation_tolerance << ",\n  \"sizing\": \"" << o.sizing
     << "\",\n  \"return_code\": \"" << code_name(res.code) << "\",\n  \"seconds\": " << r.seconds
     << ",\n  \"vertices\": {\"free\": " << res.free_vertices << ", \"surface\": " << res.surface_vertices
     << ", \"curve\": " << res.curve_vertices << ", \"fixed\": " << res.fixed_vertices << "}"

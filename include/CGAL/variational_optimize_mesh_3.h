@@ -180,6 +180,10 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     boundary.volume_tolerance = choose_parameter(get_parameter(np, VMO::internal_np::volume_tolerance), 1e-3);
     if(!(boundary.surface_tolerance >= 0)) throw std::invalid_argument("surface_tolerance must not be negative");
     if(!(boundary.volume_tolerance >= 0)) throw std::invalid_argument("volume_tolerance must not be negative");
+    // Vertices where the boundary is sharp but no feature edge passes (a
+    // smooth-domain mesh of a sharp object) slide, kept from cutting it.
+    boundary.cone_tip_tolerance = choose_parameter(get_parameter(np, VMO::internal_np::deviation_tolerance), 0.05);
+    if(!(boundary.cone_tip_tolerance >= 0)) throw std::invalid_argument("deviation_tolerance must not be negative");
     for(std::size_t e = 0; e < mesh.number_of_energy_elements; ++e)
     {
       const auto& c = mesh.elements[e];

@@ -180,6 +180,10 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
   boundary.volume_tolerance = choose_parameter(get_parameter(np, internal_np::volume_tolerance), 1e-3);
   if(!(boundary.surface_tolerance >= 0)) throw std::invalid_argument("surface_tolerance must not be negative");
   if(!(boundary.volume_tolerance >= 0)) throw std::invalid_argument("volume_tolerance must not be negative");
+  // Vertices where the boundary is sharp but no feature edge passes (a
+  // smooth-domain mesh of a sharp object) slide, kept from cutting it.
+  boundary.cone_tip_tolerance = choose_parameter(get_parameter(np, internal_np::deviation_tolerance), 0.05);
+  if(!(boundary.cone_tip_tolerance >= 0)) throw std::invalid_argument("deviation_tolerance must not be negative");
   auto volumes = internal::subdomain_volumes(x, elements, tet_labels);
   for(const auto& s : volumes) boundary.reference_volume += s.before;
 

@@ -169,7 +169,7 @@ Optimization_result optimize_triangle_mesh(PointRange& points, const TriangleRan
   if(!(boundary.deviation_tolerance >= 0)) throw std::invalid_argument("deviation_tolerance must not be negative");
   // With a deviation bound, cone tips slide like the rest: the bound keeps
   // them from cutting the tip.
-  boundary.cone_tips_are_corners = !(boundary.deviation_tolerance < std::numeric_limits<double>::infinity());
+  boundary.cone_tip_tolerance = boundary.deviation_tolerance;
   boundary.local_projection = true;
   auto dispatch = [](const auto& value, const auto& reader) {
     if constexpr(!std::is_same<std::decay_t<decltype(value)>, CGAL::internal_np::Param_not_found>::value) reader(value);

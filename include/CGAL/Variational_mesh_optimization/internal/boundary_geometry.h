@@ -164,10 +164,14 @@ struct Boundary_description
   // between the result and the input where the surface bends (infinity: no
   // bound).
   double deviation_tolerance = std::numeric_limits<double>::infinity();
-  // A vertex on no feature edge whose normals spread like a cone tip is a
-  // corner (true), or a surface vertex like the others (false: for use with
-  // a deviation bound, which keeps it from cutting the tip).
-  bool cone_tips_are_corners = true;
+  // A vertex on no feature edge whose normals spread like a cone tip (or
+  // like a sharp edge the mesh does not follow: a smooth-domain Mesh_3 mesh
+  // of a sharp object) is a corner, unless this is finite: it then slides
+  // like a surface vertex, its star kept within this fraction of the mean
+  // edge length of the input (the deviation bound above, for it alone;
+  // the smaller of the two when both are set), which keeps it from cutting
+  // the tip.
+  double cone_tip_tolerance = std::numeric_limits<double>::infinity();
   // Project surface vertices by a local walk from the face each was last
   // projected onto (fast), rather than by a search of the patch's tree (the
   // globally closest point). Both keep vertices on the input; the walk
@@ -198,7 +202,8 @@ public:
     : current_(&points), tolerance_(d.surface_tolerance), project_(d.project)
   {
     const bool bound_volume = d.volume_tolerance < std::numeric_limits<double>::infinity();
-    const bool bound_deviation = d.deviation_tolerance < std::numeric_limits<double>::infinity();
+    const bool slide_cone_tips = d.cone_tip_tolerance < std::numeric_limits<double>::infinity();
+    const bool bound_deviation = d.deviation_tolerance < std::numeric_limits<double>::infinity() || slide_cone_tips;
     const std::size_t n = points.size(), nf = d.faces.size();
     class_.assign(n, INTERIOR);
     home_.assign(n, -1);
@@ -324,6 +329,7 @@ public:
 
     // Classes (each vertex on its own: in parallel).
     const double cos_turn = std::cos(curve_corner_angle * pi / 180);
+    if(slide_cone_tips) cone_tip_.assign(n, 0);
     parallel_for_each_index(n, [&](std::size_t v) {
       if(!on_face[v] && feature_count[v] == 0) return;
       double lambda[3];
@@ -333,9 +339,11 @@ public:
       if(!d.corner.empty() && d.corner[v]) c = CORNER;
       else if(feature_count[v] == 0)
       {
-        if(!several_patches[v] && lambda[0] > 0 && (lambda[1] <= spread_bound * lambda[0] || !d.cone_tips_are_corners))
+        const bool spread = lambda[1] > spread_bound * lambda[0];
+        if(!several_patches[v] && lambda[0] > 0 && (!spread || slide_cone_tips))
         {
           c = SURFACE;
+          if(spread) cone_tip_[v] = 1;
           frames_[v] = axis[0];
           home_[v] = vertex_patch[v];
         }
@@ -408,7 +416,9 @@ public:
     {
       double sum = 0;
       for(const auto& f : fan_) sum += std::sqrt(squared_length(points[f[0]] - points[f[1]]));
-      deviation_bound_ = fan_.empty() ? 0.0 : d.deviation_tolerance * sum / double(fan_.size());
+      const double mean_edge = fan_.empty() ? 0.0 : sum / double(fan_.size());
+      if(d.deviation_tolerance < std::numeric_limits<double>::infinity()) deviation_bound_ = d.deviation_tolerance * mean_edge;
+      if(slide_cone_tips) cone_tip_bound_ = (std::min)(deviation_bound_, d.cone_tip_tolerance * mean_edge);
     }
     // The volume bound: each vertex's share of the budget.
     if(bound_volume && nf > 0)
@@ -473,7 +483,7 @@ public:
   {
     Vec3 q = place(v, p, frame);
     const Vec3& x = (*current_)[v];
-    if(deviation_bound_ < std::numeric_limits<double>::infinity() && on_geometry_[v]) q = limit_deviation(v, x, q, frame);
+    if(on_geometry_[v] && deviation_bound(v) < std::numeric_limits<double>::infinity()) q = limit_deviation(v, x, q, frame);
     if(budget_.empty()) return q;
     double change = volume_change(v, x, q);
     const double spent = committed_[v], bound = budget_[v];
@@ -768,7 +778,6 @@ private:
   bool uncovers_neighbour(std::uint32_t v, const Vec3& x, const Vec3& y) const
   {
     const std::vector<Vec3>& pts = *current_;
-    const double b2 = (max_quality_allowance * deviation_bound_) * (max_quality_allowance * deviation_bound_);
     const std::uint32_t begin = fan_offsets_[v], end = fan_offsets_[v + 1];
     for(std::uint32_t i = begin; i < end; ++i)
       for(int k = 0; k < 2; ++k)
@@ -780,7 +789,11 @@ private:
           for(std::uint32_t j = begin; j < end && !seen; ++j) seen = fan_[j][0] == w;
           if(seen) continue;
         }
-        if(!on_geometry_[w] || squared_length(pts[w] - input_points_[w]) <= b2) continue;
+        if(!on_geometry_[w]) continue;
+        const double bw = max_quality_allowance * deviation_bound(w);
+        if(!(bw < std::numeric_limits<double>::infinity())) continue;
+        const double b2 = bw * bw;
+        if(squared_length(pts[w] - input_points_[w]) <= b2) continue;
         const double after = squared_cover_distance(w, v, y, b2);
         if(after > b2 && squared_cover_distance(w, v, x, after) < after) return true;
       }
@@ -793,7 +806,7 @@ private:
   // then v stays: each test costs a star's worth of distance queries.
   Vec3 limit_deviation(std::uint32_t v, const Vec3& x, const Vec3& q, Vec3& frame) const
   {
-    const double bound = deviation_bound_ * quality_allowance(v, x);
+    const double bound = deviation_bound(v) * quality_allowance(v, x);
     if(!deviation_exceeds(v, x, q, bound) && !uncovers_neighbour(v, x, q)) return q;
     for(double s = 0.5; s >= 0.125; s *= 0.5)
     {
@@ -849,7 +862,14 @@ private:
   std::vector<std::uint32_t> fan_offsets_;
   std::vector<std::array<std::uint32_t, 2>> fan_;
   std::vector<double> budget_, committed_, pending_;
-  double deviation_bound_ = std::numeric_limits<double>::infinity(); // a distance
+  // Distances: the bound on every vertex's star, and on a cone tip's.
+  double deviation_bound_ = std::numeric_limits<double>::infinity();
+  double cone_tip_bound_ = std::numeric_limits<double>::infinity();
+  std::vector<std::uint8_t> cone_tip_; // per vertex, with cone_tip_tolerance: a cone tip that slides
+  double deviation_bound(std::uint32_t v) const
+  {
+    return !cone_tip_.empty() && cone_tip_[v] ? cone_tip_bound_ : deviation_bound_;
+  }
   std::vector<int> home_; // patch of a surface vertex, curve of a curve vertex
   std::vector<Vec3> frames_;
   std::vector<std::uint32_t> patch_face_offsets_, patch_faces_; // the faces of each patch

@@ -35,9 +35,10 @@ namespace CGAL {
 /// surface as it was; interfaces between subdomains too), vertices of
 /// dimension 1 along the edges in the complex of their curve, each projected
 /// back after every move (unless `do_project(false)`); corners (dimension 0)
-/// stay, and so do vertices the normal-tensor test of
-/// internal/boundary_geometry.h finds at a sharp point (`feature_angle`,
-/// default 60 degrees). Vertices on the convex hull of the triangulation move
+/// stay. Vertices the normal-tensor test of internal/boundary_geometry.h
+/// finds at a sharp point (`feature_angle`, default 60 degrees) slide too,
+/// each move keeping their faces within `deviation_tolerance` (default 0.05
+/// of the mean boundary edge length) of the input. Vertices on the convex hull of the triangulation move
 /// only as far as the hull stays convex (so the infinite cells stay valid);
 /// vertices with `get(vertex_is_constrained_map, v)` true always stay.
 ///

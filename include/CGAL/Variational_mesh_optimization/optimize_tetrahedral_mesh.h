@@ -114,13 +114,16 @@ std::vector<Optimization_result::Subdomain_volume> subdomain_volumes(const std::
 /// their tangent plane, vertices on feature curves along the curve, corners
 /// stay (classes in internal/boundary_geometry.h: patches from
 /// `boundary_triangles` labels and the `feature_angle`, default 60 degrees,
-/// curves from `feature_edges` and patch borders). After each move they are
+/// curves from `feature_edges` and patch borders; a vertex on no feature
+/// edge at a sharp point slides under `deviation_tolerance`, default 0.05 of
+/// the mean boundary edge length). After each move they are
 /// projected back onto the input surface of their patch or the input polyline
 /// of their curve, unless `CGAL::parameters::do_project(false)`. Vertices `v`
 /// with `get(vertex_is_constrained_map, v)` true (a property map from the
 /// vertex index `std::size_t` to `bool`) always stay.
 ///
 /// Named parameters: `VMO::parameters::mu`, `fixed_boundary`, `feature_angle`,
+/// `surface_tolerance`, `volume_tolerance`, `deviation_tolerance`,
 /// `boundary_triangles`, `feature_edges`, `tetrahedron_subdomains`,
 /// `sizing_field`, `convergence_tolerance`, `worst_element_guard`,
 /// `iteration_callback`, `energy_exponent`, `polish_worst_elements`,

@@ -805,6 +805,132 @@ static void test_boundary_classes_on_a_cone()
   }
 }
 
+// The volume budget: a unit cube with a low pyramid on top, whose apex (a
+// surface vertex) is asked to slide down one of its faces, which cuts the
+// pyramid. Its own share of the budget (by area) does not let it go 2% of
+// the way; once the budget is shared out to it alone it does, and however
+// often it asks, the enclosed volume never changes by more than the whole
+// allowance.
+static void test_volume_budget_shared_again()
+{
+  std::vector<Vec3> points;
+  for(int i = 0; i < 8; ++i) points.push_back({double(i & 1), double((i >> 1) & 1), double((i >> 2) & 1)});
+  points.push_back({0.5, 0.5, 1.1});
+  Boundary_description d;
+  d.faces = {{0, 2, 1}, {1, 2, 3}, {4, 5, 8}, {5, 7, 8}, {7, 6, 8}, {6, 4, 8}, {0, 1, 5}, {0, 5, 4},
+             {2, 7, 3}, {2, 6, 7}, {0, 4, 6}, {0, 6, 2}, {1, 7, 5}, {1, 3, 7}}; // outwards
+  d.volume_tolerance = 1e-3;
+  auto volume = [&] {
+    double v = 0;
+    for(const auto& f : d.faces) v += dot(points[f[0]], cross(points[f[1]], points[f[2]])) / 6;
+    return v;
+  };
+  const double start_volume = volume(), allowance = d.volume_tolerance * start_volume;
+  CHECK(std::abs(start_volume - (1 + 0.1 / 3)) < 1e-12);
+  std::vector<std::uint8_t> motion(points.size(), 3);
+  Boundary_geometry g(points, d, motion);
+  CHECK(g.vertex_class(8) == Boundary_geometry::SURFACE);
+  CHECK(g.bounded_volumes().size() == 1 && std::abs(g.bounded_volumes()[0] - start_volume) < 1e-12);
+  const Vec3 apex = points[8], down{0.75, 0.5, 1.05}; // on the face (5, 7, 8)
+  // 2% of the way down: a volume change of about a third of the allowance.
+  const Vec3 short_way = apex + 0.02 * (down - apex);
+  Vec3 frame;
+  const Vec3 own_share = g.project(8, short_way, frame);
+  CHECK_MSG(squared_length(own_share - short_way) > 1e-8, "went the whole way on its own share");
+  std::vector<float> only_apex(points.size(), 0.0f);
+  only_apex[8] = 1;
+  g.share_budget(only_apex);
+  const Vec3 shared = g.project(8, short_way, frame);
+  g.accept(8);
+  points[8] = shared;
+  CHECK_MSG(squared_length(shared - short_way) < 1e-20, "moved to (%g, %g, %g) with the whole budget", shared[0], shared[1],
+            shared[2]);
+  bool within = std::abs(volume() - start_volume) <= allowance * (1 + 1e-9);
+  for(int i = 0; i < 40; ++i)
+  {
+    g.share_budget(only_apex);
+    points[8] = g.project(8, down, frame);
+    g.accept(8);
+    within = within && std::abs(volume() - start_volume) <= allowance * (1 + 1e-9);
+  }
+  CHECK_MSG(within, "volume change %g, allowance %g", std::abs(volume() - start_volume), allowance);
+  // Each share hands out most of what is left: the apex gets close to the allowance.
+  CHECK_MSG(std::abs(volume() - start_volume) > 0.99 * allowance, "volume change %g, allowance %g",
+            std::abs(volume() - start_volume), allowance);
+}
+
+// Moves accepted one by one can together change the volume by more (their
+// cross terms). On a square pyramid (apex down), opposite corners 0 and 2
+// of the square each move along a direction that leaves the volume as it is
+// when the other stays; together, they change it by 4/3 of the product of
+// their lengths. Short moves' cross term fits in what the share kept back;
+// long moves' does not, and the step is refused.
+static void test_volume_budget_concurrent_cross_terms()
+{
+  const std::vector<Vec3> points = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5, 0.5, -1}};
+  const std::vector<std::array<std::uint32_t, 3>> faces = {{0, 1, 2}, {0, 2, 3}, {0, 4, 1}, {1, 4, 2}, {2, 4, 3}, {3, 4, 0}};
+  const std::vector<std::uint32_t> subdomain(faces.size(), 0);
+  auto volume_after = [&](const std::vector<Vec3>& moves) {
+    std::vector<Vec3> q = points;
+    for(std::size_t v = 0; v < q.size(); ++v) q[v] += moves[v];
+    return Volume_budget(q, faces, subdomain, 1).volumes()[0];
+  };
+  const double v0 = 1.0 / 3, tolerance = 0.01;
+  for(double length : {0.01, 0.1})
+  {
+    Volume_budget budget(points, faces, subdomain, tolerance);
+    budget.share({});
+    CHECK(std::abs(budget.volumes()[0] - v0) < 1e-12);
+    std::vector<Vec3> moves(points.size(), Vec3{0, 0, 0}), only_0(moves), only_2(moves);
+    moves[0] = only_0[0] = Vec3{length, length, 2 * length};
+    moves[2] = only_2[2] = Vec3{length, length, -2 * length};
+    CHECK(std::abs(volume_after(only_0) - v0) < 1e-15 && std::abs(volume_after(only_2) - v0) < 1e-15);
+    CHECK(budget.record(0, points[0], points[0] + moves[0]));
+    CHECK(budget.record(2, points[2], points[2] + moves[2]));
+    const double cross_term = volume_after(moves) - v0;
+    CHECK_MSG(std::abs(cross_term - 4 * length * length / 3) < 1e-12, "cross term %g", cross_term);
+    const double kept_back = (1 - Volume_budget::shared_fraction) * tolerance * v0;
+    CHECK((cross_term <= kept_back) == (length == 0.01));
+    CHECK_MSG(budget.concurrent_step_fits(moves) == (length == 0.01), "length %g: cross term %g, kept back %g", length,
+              cross_term, kept_back);
+  }
+}
+
+// Each subdomain's volume is bounded, not just the total: a ball of
+// subdomain 2 inside a cube of subdomain 1, both sliding (the ball's
+// surface is an interface). With the bound lifted the ball's volume changes
+// by more than the tolerance; with it, neither subdomain's does.
+static void test_volume_bound_per_subdomain()
+{
+  const int n = 6;
+  const Lattice start = jittered_lattice(n, 0.35);
+  std::vector<int> label(start.tets.size());
+  for(std::size_t t = 0; t < start.tets.size(); ++t)
+  {
+    Vec3 c{0, 0, 0};
+    for(int v : start.tets[t]) c += 0.25 * start.points[v];
+    label[t] = squared_length(c - Vec3{3, 3, 3}) < 2.2 * 2.2 ? 2 : 1;
+  }
+  auto run = [&](double tolerance, Lattice& m) {
+    m = start;
+    return VMO::optimize_tetrahedral_mesh(m.points, m.tets,
+                                          VMO::parameters::fixed_boundary(false)
+                                            .tetrahedron_subdomains(std::cref(label))
+                                            .volume_tolerance(tolerance)
+                                            .number_of_iterations(10));
+  };
+  Lattice free_run, bounded_run;
+  const VMO::Optimization_result free_result = run(1e9, free_run), bounded = run(1e-4, bounded_run);
+  CHECK(count_invalid(free_run) == 0 && count_invalid(bounded_run) == 0);
+  CHECK(bounded.subdomain_volumes.size() == 2);
+  CHECK_MSG(free_result.max_relative_volume_change() > 1e-3, "free run changed the volumes by only %g",
+            free_result.max_relative_volume_change());
+  for(const auto& s : bounded.subdomain_volumes)
+    CHECK_MSG(std::abs(s.after - s.before) <= 1e-4 * s.before * (1 + 1e-9), "subdomain volume %g -> %g", s.before, s.after);
+  std::printf("  per-subdomain volume bound: free %.3g%%, bounded %.3g%%\n", 100 * free_result.max_relative_volume_change(),
+              100 * bounded.max_relative_volume_change());
+}
+
 // Two subdomains in a cube (x below and above the middle): the interface
 // slides in its plane, each subdomain keeps its volume.
 static void test_interface_between_subdomains()
@@ -1315,6 +1441,8 @@ int main()
   test_largest_angle_edge();
   test_symmetric_eigen();
   test_boundary_classes_on_a_cone();
+  test_volume_budget_shared_again();
+  test_volume_budget_concurrent_cross_terms();
   test_interface_between_subdomains();
   test_sizing_field();
   test_constrained_vertices_stay();
@@ -1329,5 +1457,6 @@ int main()
   test_surface_open_square();
   test_surface_bad_input_is_rejected();
   test_time_limit(); // last: the tests above draw their inputs from one random sequence
+  test_volume_bound_per_subdomain(); // after it: draws from the sequence too
   return vmo_test::finish();
 }

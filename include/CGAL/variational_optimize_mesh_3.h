@@ -35,10 +35,9 @@ namespace CGAL {
 /// surface as it was; interfaces between subdomains too), vertices of
 /// dimension 1 along the edges in the complex of their curve, each projected
 /// back after every move (unless `do_project(false)`); corners (dimension 0)
-/// stay. Vertices the normal-tensor test of internal/boundary_geometry.h
-/// finds at a sharp point (`feature_angle`, default 60 degrees) slide too,
-/// each move keeping their faces within `deviation_tolerance` (default 0.05
-/// of the mean boundary edge length) of the input. Vertices on the convex hull of the triangulation move
+/// stay, and so do vertices the normal-tensor test of
+/// internal/boundary_geometry.h finds at a sharp point (`feature_angle`,
+/// default 60 degrees). Vertices on the convex hull of the triangulation move
 /// only as far as the hull stays convex (so the infinite cells stay valid);
 /// vertices with `get(vertex_is_constrained_map, v)` true always stay.
 ///
@@ -185,12 +184,24 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     // smooth-domain mesh of a sharp object) slide, kept from cutting it.
     boundary.cone_tip_tolerance = choose_parameter(get_parameter(np, VMO::internal_np::deviation_tolerance), 0.05);
     if(!(boundary.cone_tip_tolerance >= 0)) throw std::invalid_argument("deviation_tolerance must not be negative");
-    for(std::size_t e = 0; e < mesh.number_of_energy_elements; ++e)
-    {
-      const auto& c = mesh.elements[e];
-      const Vec3 p[4] = {mesh.points[c[0]], mesh.points[c[1]], mesh.points[c[2]], mesh.points[c[3]]};
-      boundary.reference_volume += VMO::internal::Tetrahedron_element::signed_measure(p) / 6;
-    }
+    // Each subdomain's boundary, for the volume bound: the facets of its
+    // cells that no cell of the same subdomain shares, out of the cell.
+    std::map<typename C3T3::Subdomain_index, std::uint32_t> subdomain_number;
+    for(auto c = c3t3.cells_in_complex_begin(); c != c3t3.cells_in_complex_end(); ++c)
+      subdomain_number.emplace(c3t3.subdomain_index(c), 0);
+    std::uint32_t next_subdomain = 0;
+    for(auto& entry : subdomain_number) entry.second = next_subdomain++;
+    for(auto c = c3t3.cells_in_complex_begin(); c != c3t3.cells_in_complex_end(); ++c)
+      for(int i = 0; i < 4; ++i)
+      {
+        const auto mirror = c->neighbor(i);
+        if(c3t3.is_in_complex(mirror) && c3t3.subdomain_index(mirror) == c3t3.subdomain_index(c)) continue;
+        const int* p = VMO::internal::Tetrahedron_element::relabel(i);
+        std::array<std::uint32_t, 3> t;
+        for(int k = 0; k < 3; ++k) t[k] = mesh.position_of[index.at(c->vertex(p[k + 1]))];
+        boundary.volume_faces.push_back(t);
+        boundary.volume_face_subdomain.push_back(subdomain_number.at(c3t3.subdomain_index(c)));
+      }
     std::map<typename C3T3::Surface_patch_index, long long> patch_number;
     for(auto f = c3t3.facets_in_complex_begin(); f != c3t3.facets_in_complex_end(); ++f)
     {
@@ -235,6 +246,13 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     VMO::internal::Boundary_geometry* g = geometry.get();
     sliding.project = [g](std::uint32_t v, const Vec3& p, Vec3& frame) { return g->project(v, p, frame); };
     sliding.accept = [g](std::uint32_t v) { g->accept(v); };
+    // Each iteration, the budget left goes to the vertices of the elements
+    // that are still bad.
+    sliding.before_iteration = [g, &mesh] {
+      g->share_budget(VMO::internal::vertices_of_bad_tetrahedra(mesh.points, mesh.elements,
+                                                                mesh.number_of_energy_elements, 20, 160, 0.05f));
+    };
+    sliding.concurrent_step_fits = [g](const std::vector<Vec3>& moves) { return g->concurrent_step_fits(moves); };
   }
   Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion, fixed ? nullptr : &sliding);
   const VMO::Optimization_result result = kernel.run(options);

@@ -114,16 +114,13 @@ std::vector<Optimization_result::Subdomain_volume> subdomain_volumes(const std::
 /// their tangent plane, vertices on feature curves along the curve, corners
 /// stay (classes in internal/boundary_geometry.h: patches from
 /// `boundary_triangles` labels and the `feature_angle`, default 60 degrees,
-/// curves from `feature_edges` and patch borders; a vertex on no feature
-/// edge at a sharp point slides under `deviation_tolerance`, default 0.05 of
-/// the mean boundary edge length). After each move they are
+/// curves from `feature_edges` and patch borders). After each move they are
 /// projected back onto the input surface of their patch or the input polyline
 /// of their curve, unless `CGAL::parameters::do_project(false)`. Vertices `v`
 /// with `get(vertex_is_constrained_map, v)` true (a property map from the
 /// vertex index `std::size_t` to `bool`) always stay.
 ///
 /// Named parameters: `VMO::parameters::mu`, `fixed_boundary`, `feature_angle`,
-/// `surface_tolerance`, `volume_tolerance`, `deviation_tolerance`,
 /// `boundary_triangles`, `feature_edges`, `tetrahedron_subdomains`,
 /// `sizing_field`, `convergence_tolerance`, `worst_element_guard`,
 /// `iteration_callback`, `energy_exponent`, `polish_worst_elements`,
@@ -188,7 +185,9 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
   boundary.cone_tip_tolerance = choose_parameter(get_parameter(np, internal_np::deviation_tolerance), 0.05);
   if(!(boundary.cone_tip_tolerance >= 0)) throw std::invalid_argument("deviation_tolerance must not be negative");
   auto volumes = internal::subdomain_volumes(x, elements, tet_labels);
-  for(const auto& s : volumes) boundary.reference_volume += s.before;
+  if(!fixed && boundary.volume_tolerance < std::numeric_limits<double>::infinity())
+    internal::subdomain_boundary_faces(elements, elements.size(), has_tet_labels ? &tet_labels : nullptr,
+                                       boundary.volume_faces, boundary.volume_face_subdomain);
 
   std::vector<std::uint8_t> motion(n, 3);
   for(const auto& f : boundary.faces)
@@ -208,6 +207,8 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
       for(std::uint32_t& v : f) v = mesh.position_of[v];
     for(auto& e : boundary.marked_edges)
       for(std::uint32_t& v : e) v = mesh.position_of[v];
+    for(auto& f : boundary.volume_faces)
+      for(std::uint32_t& v : f) v = mesh.position_of[v];
     // Spend the volume budget where it buys quality.
     boundary.budget_weight =
       internal::vertices_of_bad_tetrahedra(mesh.points, mesh.elements, mesh.elements.size(), 20, 160, 0.05f);
@@ -218,6 +219,13 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
     internal::Boundary_geometry* g = geometry.get();
     sliding.project = [g](std::uint32_t v, const Vec3& p, Vec3& frame) { return g->project(v, p, frame); };
     sliding.accept = [g](std::uint32_t v) { g->accept(v); };
+    // Each iteration, the budget left goes to the vertices of the elements
+    // that are still bad.
+    sliding.before_iteration = [g, &mesh] {
+      g->share_budget(internal::vertices_of_bad_tetrahedra(mesh.points, mesh.elements, mesh.number_of_energy_elements, 20,
+                                                           160, 0.05f));
+    };
+    sliding.concurrent_step_fits = [g](const std::vector<Vec3>& moves) { return g->concurrent_step_fits(moves); };
   }
   std::vector<std::array<std::uint32_t, 3>>().swap(boundary.faces); // Boundary_geometry has what it needs
   Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion, fixed ? nullptr : &sliding);

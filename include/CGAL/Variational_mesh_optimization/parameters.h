@@ -119,10 +119,12 @@ struct Package_parameters : CGAL::Named_function_parameters<T, Tag, Base>
 // surface_tolerance: a distance a surface vertex may leave the input surface
 //   (default 0: it stays on it), in the spirit of Mmg's -hausd; such vertices
 //   then move in 3D, which lets the optimizer repair caps.
-// volume_tolerance: relative change of the enclosed volume the boundary moves
-//   may cause (default 1e-3), shared among boundary vertices by area, mostly
-//   to those of tetrahedra under 20 or over 160 degrees; each vertex's moves
-//   stop when its share is spent. A large value (1) lifts the bound.
+// volume_tolerance: relative change of each subdomain's volume the boundary
+//   moves may cause (default 1e-3). Before each iteration 3/4 of what is
+//   left (measured on the real volume) is shared among the subdomain's
+//   boundary vertices by area, mostly to those of tetrahedra under 20 or over
+//   160 degrees; each vertex's moves stop when its share is spent. A large
+//   value (1) lifts the bound in practice.
 // Large ranges may be passed as std::cref(range) to avoid a copy.
 CGAL_VMO_PACKAGE_PARAMETERS(CGAL_VMO_FREE_FUNCTION)
 #undef CGAL_VMO_FREE_FUNCTION

@@ -27,6 +27,7 @@
 
 #include <CGAL/Variational_mesh_optimization/internal/parallel.h>
 #include <CGAL/Variational_mesh_optimization/internal/vec3.h>
+#include <CGAL/Variational_mesh_optimization/internal/volume_budget.h>
 
 #include <CGAL/AABB_segment_primitive.h>
 #include <CGAL/AABB_traits.h>
@@ -151,13 +152,15 @@ struct Boundary_description
   // stays on it); it then moves freely in 3D and is pulled back within it.
   double surface_tolerance = 0;
   bool project = true; // false: vertices move in their frames, never pulled back
-  // Each surface or curve vertex may change the enclosed volume by its share
-  // (by boundary area) of volume_tolerance * reference_volume, in total over
-  // the run (infinity: no bound). Faces must be oriented consistently
-  // (outwards) for the volume to be measured.
+  // Each subdomain's volume may change by volume_tolerance times itself
+  // (infinity: no bound); see Volume_budget. Its boundary: volume_faces,
+  // each oriented out of subdomain volume_face_subdomain[f] (numbered from
+  // 0; an interface appears once per side). Empty: `faces`, oriented
+  // outwards, bound one subdomain.
   double volume_tolerance = std::numeric_limits<double>::infinity();
-  double reference_volume = 0;
-  std::vector<float> budget_weight; // per vertex, scales its share (empty: 1)
+  std::vector<std::array<std::uint32_t, 3>> volume_faces;
+  std::vector<std::uint32_t> volume_face_subdomain;
+  std::vector<float> budget_weight; // per vertex, scales its first share (empty: 1)
   // A surface or curve vertex may not move where its star (the faces around
   // it) would be farther from the input near it than this fraction of the
   // mean edge length of the input: what bounds the Hausdorff distance
@@ -400,8 +403,8 @@ public:
     for(std::size_t v = 0; v < n; ++v) on_geometry_[v] = class_[v] == SURFACE || class_[v] == CURVE;
 
     // Each vertex's fan of faces (the two other vertices, in the face's
-    // orientation), for the volume and deviation bounds.
-    if((bound_volume || bound_deviation) && nf > 0)
+    // orientation), for the deviation bound.
+    if(bound_deviation && nf > 0)
     {
       fan_offsets_.assign(n + 1, 0);
       for(const auto& t : d.faces)
@@ -420,25 +423,14 @@ public:
       if(d.deviation_tolerance < std::numeric_limits<double>::infinity()) deviation_bound_ = d.deviation_tolerance * mean_edge;
       if(slide_cone_tips) cone_tip_bound_ = (std::min)(deviation_bound_, d.cone_tip_tolerance * mean_edge);
     }
-    // The volume bound: each vertex's share of the budget.
+    // The volume bound.
     if(bound_volume && nf > 0)
     {
-      budget_.assign(n, 0.0);
-      for(std::size_t f = 0; f < nf; ++f)
-      {
-        const double a = 0.5 * std::sqrt(squared_length(area[f]));
-        for(std::uint32_t v : d.faces[f]) budget_[v] += a / 3;
-      }
-      double total = 0;
-      for(std::size_t v = 0; v < n; ++v)
-      {
-        if(!d.budget_weight.empty()) budget_[v] *= d.budget_weight[v];
-        total += budget_[v];
-      }
-      const double density = total > 0 ? d.volume_tolerance * d.reference_volume / total : 0;
-      for(double& b : budget_) b *= density;
-      committed_.assign(n, 0.0);
-      pending_.assign(n, 0.0);
+      if(d.volume_faces.empty())
+        volume_ = Volume_budget(points, d.faces, std::vector<std::uint32_t>(nf, 0), d.volume_tolerance);
+      else
+        volume_ = Volume_budget(points, d.volume_faces, d.volume_face_subdomain, d.volume_tolerance);
+      volume_.share(d.budget_weight);
     }
 
     // Curves: feature edges joined at curve vertices.
@@ -484,29 +476,46 @@ public:
     Vec3 q = place(v, p, frame);
     const Vec3& x = (*current_)[v];
     if(on_geometry_[v] && deviation_bound(v) < std::numeric_limits<double>::infinity()) q = limit_deviation(v, x, q, frame);
-    if(budget_.empty()) return q;
-    double change = volume_change(v, x, q);
-    const double spent = committed_[v], bound = budget_[v];
-    if(std::abs(spent + change) > bound)
+    if(volume_.empty()) return q;
+    double s = volume_.allowed_fraction(v, x, q);
+    if(s < 1)
     {
-      double s = change > 0 ? (bound - spent) / change : (-bound - spent) / change;
-      s = (std::min)(1.0, (std::max)(0.0, s));
-      q = s > 0 ? place(v, x + s * (q - x), frame) : x;
-      change = volume_change(v, x, q);
-      if(std::abs(spent + change) > bound)
+      // Aimed a little short of the budget's end, which rounding, or the
+      // projection, could take the move past; then half as far.
+      const Vec3 target = q;
+      s *= 0.999;
+      for(int attempt = 0; attempt < 2 && s > 0; ++attempt, s *= 0.5)
       {
-        q = x;
-        change = 0;
+        q = place(v, x + s * (target - x), frame);
+        if(volume_.record(v, x, q)) return q;
       }
+      q = x;
     }
-    pending_[v] = change;
+    if(!volume_.record(v, x, q))
+    {
+      q = x;
+      volume_.record(v, x, x);
+    }
     return q;
   }
+
+  /// Shares out three quarters of what is left of each subdomain's volume allowance,
+  /// by boundary area times `weight`, so the budget follows the elements
+  /// that are still bad.
+  void share_budget(const std::vector<float>& weight) { volume_.share(weight); }
+
+  /// Whether a concurrent step's cross terms fit the volume allowance (see
+  /// Volume_budget).
+  bool concurrent_step_fits(const std::vector<Vec3>& moves) const { return volume_.concurrent_step_fits(moves); }
+
+  /// Each subdomain's volume now, as the volume bound measures it (empty
+  /// without a bound).
+  std::vector<double> bounded_volumes() const { return volume_.volumes(); }
 
   /// Records that vertex v's last projected move was applied.
   void accept(std::uint32_t v)
   {
-    if(!budget_.empty()) committed_[v] += pending_[v];
+    if(!volume_.empty()) volume_.accept(v);
   }
 
   /// The closest point to `p` on the input geometry of vertex v (its patch or
@@ -821,16 +830,6 @@ private:
     return x;
   }
 
-  // Change of the enclosed volume when v moves from x to y, its neighbours staying.
-  double volume_change(std::uint32_t v, const Vec3& x, const Vec3& y) const
-  {
-    Vec3 a{0, 0, 0};
-    const std::vector<Vec3>& pts = *current_;
-    for(std::uint32_t i = fan_offsets_[v]; i < fan_offsets_[v + 1]; ++i)
-      a += cross(pts[fan_[i][0]] - x, pts[fan_[i][1]] - x);
-    return dot(y - x, a) / 6;
-  }
-
   static std::uint32_t find(std::vector<std::uint32_t>& parent, std::uint32_t x)
   {
     while(parent[x] != x) x = parent[x] = parent[parent[x]];
@@ -861,7 +860,7 @@ private:
   std::vector<std::uint8_t> class_, on_geometry_;
   std::vector<std::uint32_t> fan_offsets_;
   std::vector<std::array<std::uint32_t, 2>> fan_;
-  std::vector<double> budget_, committed_, pending_;
+  Volume_budget volume_;
   // Distances: the bound on every vertex's star, and on a cone tip's.
   double deviation_bound_ = std::numeric_limits<double>::infinity();
   double cone_tip_bound_ = std::numeric_limits<double>::infinity();

@@ -153,6 +153,12 @@ struct Boundary_motion
   std::vector<std::uint8_t> on_geometry;
   std::function<Vec3(std::uint32_t vertex, const Vec3& position, Vec3& frame)> project;
   std::function<void(std::uint32_t vertex)> accept;
+  // Called before each iteration but the first (optional).
+  std::function<void()> before_iteration;
+  // Whether the boundary accepts a concurrent step (the moves of all
+  // vertices at once) whose moves it accepted one by one (optional; the
+  // volume bound's cross terms). If not, the step's boundary moves are dropped.
+  std::function<bool(const std::vector<Vec3>& moves)> concurrent_step_fits;
   // Elements whose shape the boundary sets (caps: two faces on the surface),
   // sorted. The guard's bound ignores them, so a stuck cap does not let
   // every other element fall to its level; each is held to its own worst
@@ -246,6 +252,7 @@ public:
     {
       if(out_of_time()) { result.code = TIME_LIMIT_REACHED; break; }
       const Iteration_report previous = result.history.back();
+      if(boundary_ && boundary_->before_iteration && it > 1) boundary_->before_iteration();
       compute_directions();
       control_steps();
       if(boundary_) project_boundary_moves();
@@ -610,31 +617,43 @@ private:
       d = target - x_[v];
       vertex_mark_[v] |= stale_bit;
     });
-    for(;;)
+    auto stop_refused_moves = [&] {
+      for(;;)
+      {
+        // A refusing element has a moving vertex, which it stops.
+        const std::size_t refusing = parallel_reduce_index(
+          elements_.size(), std::size_t(0),
+          [&](std::size_t e) -> std::size_t {
+            element_scratch_[e] = 1.0f;
+            if(!has_moving_vertex(e)) return 0;
+            Vec3 q[L];
+            gather_moved(e, q);
+            const double measure = Element::signed_measure(q);
+            if(valid_at(e, q, measure) && !violates_guard(e, q)) return 0;
+            element_scratch_[e] = 0.0f;
+            return 1;
+          },
+          [](std::size_t a, std::size_t b) { return a + b; });
+        if(refusing == 0) break;
+        for_each_element_by_colour([&](std::size_t e) {
+          if(element_scratch_[e] == 0.0f)
+            for(std::uint32_t v : elements_[e])
+            {
+              direction_[v] = Vec3{0, 0, 0};
+              vertex_mark_[v] |= stale_bit;
+            }
+        });
+      }
+    };
+    stop_refused_moves();
+    if(boundary_->concurrent_step_fits && !boundary_->concurrent_step_fits(direction_))
     {
-      // A refusing element has a moving vertex, which it stops.
-      const std::size_t refusing = parallel_reduce_index(
-        elements_.size(), std::size_t(0),
-        [&](std::size_t e) -> std::size_t {
-          element_scratch_[e] = 1.0f;
-          if(!has_moving_vertex(e)) return 0;
-          Vec3 q[L];
-          gather_moved(e, q);
-          const double measure = Element::signed_measure(q);
-          if(valid_at(e, q, measure) && !violates_guard(e, q)) return 0;
-          element_scratch_[e] = 0.0f;
-          return 1;
-        },
-        [](std::size_t a, std::size_t b) { return a + b; });
-      if(refusing == 0) break;
-      for_each_element_by_colour([&](std::size_t e) {
-        if(element_scratch_[e] == 0.0f)
-          for(std::uint32_t v : elements_[e])
-          {
-            direction_[v] = Vec3{0, 0, 0};
-            vertex_mark_[v] |= stale_bit;
-          }
+      parallel_for_each_index(x_.size(), [&](std::size_t v) {
+        if(!boundary_->on_geometry[v]) return;
+        direction_[v] = Vec3{0, 0, 0};
+        vertex_mark_[v] |= stale_bit;
       });
+      stop_refused_moves();
     }
     parallel_for_each_index(x_.size(), [&](std::size_t v) {
       const Vec3& d = direction_[v];

@@ -65,6 +65,62 @@ std::vector<std::array<std::uint32_t, 3>> surface_faces(const TetRange& tets, co
   return result;
 }
 
+/// Each subdomain's boundary, for the volume bound: the faces of the first
+/// `count` positively oriented tetrahedra that no other of them shares, or
+/// that one of another label (`labels`, per tetrahedron; null: one label)
+/// shares, oriented out of their tetrahedron, with its subdomain (labels
+/// numbered from 0 in increasing order). An interface appears once per side.
+template <class TetRange>
+void subdomain_boundary_faces(const TetRange& tets, std::size_t count, const std::vector<long long>* labels,
+                              std::vector<std::array<std::uint32_t, 3>>& faces, std::vector<std::uint32_t>& subdomain)
+{
+  std::vector<long long> names;
+  if(labels)
+  {
+    names.assign(labels->begin(), labels->begin() + std::ptrdiff_t(count));
+    std::sort(names.begin(), names.end());
+    names.erase(std::unique(names.begin(), names.end()), names.end());
+  }
+  auto number = [&](std::size_t t) -> std::uint32_t {
+    return labels ? std::uint32_t(std::lower_bound(names.begin(), names.end(), (*labels)[t]) - names.begin()) : 0;
+  };
+  struct Face
+  {
+    std::array<std::uint32_t, 3> sorted, oriented;
+    std::uint32_t subdomain;
+  };
+  std::vector<Face> all;
+  all.reserve(4 * count);
+  for(std::size_t t = 0; t < count; ++t)
+    for(int k = 0; k < 4; ++k)
+    {
+      const int* p = Tetrahedron_element::relabel(k);
+      Face f;
+      f.oriented = {std::uint32_t(tets[t][p[1]]), std::uint32_t(tets[t][p[2]]), std::uint32_t(tets[t][p[3]])};
+      f.sorted = f.oriented;
+      std::sort(f.sorted.begin(), f.sorted.end());
+      f.subdomain = number(t);
+      all.push_back(f);
+    }
+  std::sort(all.begin(), all.end(), [](const Face& a, const Face& b) {
+    return a.sorted < b.sorted || (a.sorted == b.sorted && a.subdomain < b.subdomain);
+  });
+  faces.clear();
+  subdomain.clear();
+  for(std::size_t i = 0; i < all.size();)
+  {
+    std::size_t j = i + 1;
+    while(j < all.size() && all[j].sorted == all[i].sorted) ++j;
+    if(j - i == 1 || (j - i == 2 && all[i].subdomain != all[i + 1].subdomain))
+      for(std::size_t k = i; k < j; ++k)
+      {
+        faces.push_back(all[k].oriented);
+        subdomain.push_back(all[k].subdomain);
+      }
+    i = j;
+  }
+}
+
 /// Outward boundary faces of positively oriented tetrahedra.
 template <class TetRange>
 std::vector<std::array<std::uint32_t, 3>> boundary_faces(const TetRange& tets)

@@ -207,9 +207,23 @@ static void test_c3t3_sliding(const vmo_tools::Surface& surface, double size)
   tr.adjacent_vertices(tr.infinite_vertex(), std::back_inserter(hull));
   const Cell_record before = inspect(c3t3);
   CHECK(before.points_beyond_hull == 0);
+  auto subdomain_volumes = [&] {
+    std::map<C3T3::Subdomain_index, double> volume;
+    for(auto c = c3t3.cells_in_complex_begin(); c != c3t3.cells_in_complex_end(); ++c)
+      volume[c3t3.subdomain_index(c)] += tr.tetrahedron(c).volume();
+    return volume;
+  };
+  const auto volumes_before = subdomain_volumes();
   CGAL::variational_optimize_mesh_3(c3t3, VMO::parameters::fixed_boundary(false).number_of_iterations(10));
   const Cell_record after = inspect(c3t3);
   CHECK(after.invalid_finite_cells == 0);
+  // Each subdomain's volume within the default bound, 0.1%.
+  const auto volumes_after = subdomain_volumes();
+  CHECK(volumes_after.size() == volumes_before.size());
+  double largest_change = 0;
+  for(const auto& [index, v] : volumes_before)
+    largest_change = (std::max)(largest_change, std::abs(volumes_after.at(index) - v) / v);
+  CHECK_MSG(largest_change <= 1e-3 * (1 + 1e-9), "a subdomain's volume changed by %.4g%%", 100 * largest_change);
   CHECK_MSG(after.points_beyond_hull == 0, "%zu vertices beyond a hull facet", after.points_beyond_hull);
   std::size_t hull_moved = 0;
   for(auto v : hull) hull_moved += tr.point(v).point() != start[v];
@@ -233,9 +247,9 @@ static void test_c3t3_sliding(const vmo_tools::Surface& surface, double size)
   CHECK(after.min_angle_all >= before.min_angle_all);
   CHECK(after.max_angle_all <= before.max_angle_all);
   std::printf("C3T3 sliding: %zu surface vertices moved (%zu of %zu on the hull), farthest %.3g; min dihedral %.2f -> "
-              "%.2f, max %.2f -> %.2f\n",
+              "%.2f, max %.2f -> %.2f; volume change %.4f%%\n",
               surface_moved, hull_moved, hull.size(), farthest, before.min_angle_all, after.min_angle_all, before.max_angle_all,
-              after.max_angle_all);
+              after.max_angle_all, 100 * largest_change);
 }
 
 // Mesh_3's full pipeline (perturb + exude) output is already good: the

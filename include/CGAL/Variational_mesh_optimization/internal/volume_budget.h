@@ -51,6 +51,7 @@ public:
     const std::size_t n = points.size();
     std::uint32_t subdomains = 0;
     for(std::uint32_t s : subdomain) subdomains = (std::max)(subdomains, s + 1);
+    subdomains_ = subdomains;
     // A fixed origin near the faces keeps the sums of signed volumes accurate.
     origin_ = Vec3{0, 0, 0};
     for(const auto& f : faces_)
@@ -91,14 +92,12 @@ public:
   }
 
   bool empty() const { return faces_.empty(); }
-  std::size_t number_of_subdomains() const { return reference_.size(); }
+  std::size_t number_of_subdomains() const { return subdomains_; }
 
   /// Each subdomain's volume now, measured from its faces.
   std::vector<double> volumes() const
   {
-    std::vector<double> v(reference_.empty() ? 0 : reference_.size(), 0.0);
-    if(v.empty())
-      for(std::uint32_t s : face_subdomain_) v.resize((std::max)(v.size(), std::size_t(s) + 1), 0.0);
+    std::vector<double> v(subdomains_, 0.0);
     const std::vector<Vec3>& p = *current_;
     for(std::size_t f = 0; f < faces_.size(); ++f)
     {
@@ -200,6 +199,7 @@ private:
   const std::vector<Vec3>* current_ = nullptr;
   std::vector<std::array<std::uint32_t, 3>> faces_;
   std::vector<std::uint32_t> face_subdomain_;
+  std::size_t subdomains_ = 0;
   Vec3 origin_{0, 0, 0};
   std::vector<double> reference_, allowance_, left_; // per subdomain
   std::vector<std::uint32_t> slot_offsets_;           // per vertex, into the slots

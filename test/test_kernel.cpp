@@ -846,17 +846,30 @@ static void test_volume_budget_shared_again()
   CHECK_MSG(squared_length(shared - short_way) < 1e-20, "moved to (%g, %g, %g) with the whole budget", shared[0], shared[1],
             shared[2]);
   bool within = std::abs(volume() - start_volume) <= allowance * (1 + 1e-9);
-  for(int i = 0; i < 40; ++i)
-  {
-    g.share_budget(only_apex);
-    points[8] = g.project(8, down, frame);
-    g.accept(8);
-    within = within && std::abs(volume() - start_volume) <= allowance * (1 + 1e-9);
-  }
+  // `times` shares, each followed by a move of the apex towards `target`.
+  auto head_for = [&](const Vec3& target, int times) {
+    for(int i = 0; i < times; ++i)
+    {
+      g.share_budget(only_apex);
+      points[8] = g.project(8, target, frame);
+      g.accept(8);
+      within = within && std::abs(volume() - start_volume) <= allowance * (1 + 1e-9);
+    }
+  };
+  head_for(down, 40);
   CHECK_MSG(within, "volume change %g, allowance %g", std::abs(volume() - start_volume), allowance);
   // Each share hands out most of what is left: the apex gets close to the allowance.
   CHECK_MSG(std::abs(volume() - start_volume) > 0.99 * allowance, "volume change %g, allowance %g",
             std::abs(volume() - start_volume), allowance);
+  // The allowance is a range around the start: having lost it all, the apex
+  // may gain it back at once (the whole way up, almost twice the room a
+  // bound on the size of the change left), and no more.
+  const double low = volume();
+  head_for(apex, 1);
+  CHECK_MSG(volume() - low > 0.99 * allowance, "gained back %g of %g", volume() - low, allowance);
+  CHECK_MSG(squared_length(points[8] - apex) < 1e-20, "stopped at (%g, %g, %g)", points[8][0], points[8][1], points[8][2]);
+  head_for(Vec3{0.5, 0.75, 1.05}, 40); // on the face (7, 6, 8): going on loses volume again
+  CHECK_MSG(within, "volume change %g, allowance %g", std::abs(volume() - start_volume), allowance);
 }
 
 // Moves accepted one by one can together change the volume by more (their

@@ -3,11 +3,13 @@
 //
 // Each subdomain's volume is measured exactly from its boundary faces
 // (oriented out of it; an interface appears once for each side), so the
-// ledger is the real volume, not a sum of estimates. Before each iteration
-// what is left of a subdomain's allowance (tolerance * its volume - |its
-// change so far|) is measured, and three quarters of it are shared out to
-// the vertices on its boundary, by boundary area times a weight (the
-// vertices of bad elements get more). A vertex's move is measured with its
+// ledger is the real volume, not a sum of estimates. The allowance is the
+// range of +-tolerance * its volume around the start. Before each iteration
+// the room left on each side of a subdomain's change so far is measured
+// (after a loss, there is more room to gain), and three quarters of each
+// side are shared out to the vertices on its boundary, by boundary area
+// times a weight (the vertices of bad elements get more): each vertex may
+// then lose and gain up to its shares. A vertex's move is measured with its
 // neighbours where they are, which is exact for one vertex at a time;
 // vertices that move together in a concurrent (Jacobi) step add cross
 // terms, which the quarter kept back absorbs: `concurrent_step_fits` checks
@@ -86,7 +88,8 @@ public:
     }
     fan_offsets_.push_back(std::uint32_t(fan_.size()));
     for(std::size_t v = 0; v < n; ++v) slot_offsets_[v + 1] += slot_offsets_[v];
-    budget_.assign(slot_subdomain_.size(), 0.0);
+    budget_up_.assign(slot_subdomain_.size(), 0.0);
+    budget_down_.assign(slot_subdomain_.size(), 0.0);
     committed_.assign(slot_subdomain_.size(), 0.0);
     pending_.assign(slot_subdomain_.size(), 0.0);
   }
@@ -107,9 +110,9 @@ public:
     return v;
   }
 
-  /// Shares out `shared_fraction` of what is left of each subdomain's
-  /// allowance, to its boundary vertices by area times `weight` (per
-  /// vertex; empty: 1).
+  /// Shares out `shared_fraction` of the room left on each side of each
+  /// subdomain's allowance, to its boundary vertices by area times `weight`
+  /// (per vertex; empty: 1).
   void share(const std::vector<float>& weight)
   {
     if(empty()) return;
@@ -118,13 +121,24 @@ public:
     auto slot_weight = [&](std::size_t v, std::size_t i) { return area_[i] * (weight.empty() ? 1.0 : double(weight[v])); };
     for(std::size_t v = 0; v + 1 < slot_offsets_.size(); ++v)
       for(std::uint32_t i = slot_offsets_[v]; i < slot_offsets_[v + 1]; ++i) total[slot_subdomain_[i]] += slot_weight(v, i);
+    // The allowance is a range, [-allowance, allowance] around the
+    // reference: a subdomain that has lost volume has more room to gain it
+    // back than to lose more, and each direction is shared out on its own.
+    std::vector<double> room_up(reference_.size()), room_down(reference_.size());
     for(std::size_t s = 0; s < reference_.size(); ++s)
-      left_[s] = (std::max)(0.0, allowance_[s] - std::abs(now[s] - reference_[s]));
+    {
+      const double change = now[s] - reference_[s];
+      room_up[s] = (std::max)(0.0, allowance_[s] - change);
+      room_down[s] = (std::max)(0.0, allowance_[s] + change);
+      left_[s] = (std::min)(room_up[s], room_down[s]);
+    }
     for(std::size_t v = 0; v + 1 < slot_offsets_.size(); ++v)
       for(std::uint32_t i = slot_offsets_[v]; i < slot_offsets_[v + 1]; ++i)
       {
         const std::uint32_t s = slot_subdomain_[i];
-        budget_[i] = total[s] > 0 ? shared_fraction * left_[s] * slot_weight(v, i) / total[s] : 0.0;
+        const double part = total[s] > 0 ? shared_fraction * slot_weight(v, i) / total[s] : 0.0;
+        budget_up_[i] = part * room_up[s];
+        budget_down_[i] = part * room_down[s];
         committed_[i] = 0;
       }
   }
@@ -136,9 +150,9 @@ public:
     double fraction = 1;
     for(std::uint32_t i = slot_offsets_[v]; i < slot_offsets_[v + 1]; ++i)
     {
-      const double change = slot_change(i, x, y), spent = committed_[i], bound = budget_[i];
-      if(std::abs(spent + change) <= bound) continue;
-      const double s = change > 0 ? (bound - spent) / change : (-bound - spent) / change;
+      const double change = slot_change(i, x, y), spent = committed_[i];
+      if(fits(i, spent + change)) continue;
+      const double s = change > 0 ? (budget_up_[i] - spent) / change : (-budget_down_[i] - spent) / change;
       fraction = (std::min)(fraction, (std::max)(0.0, s));
     }
     return fraction;
@@ -150,7 +164,7 @@ public:
   bool record(std::uint32_t v, const Vec3& x, const Vec3& y)
   {
     for(std::uint32_t i = slot_offsets_[v]; i < slot_offsets_[v + 1]; ++i)
-      if(std::abs(committed_[i] + slot_change(i, x, y)) > budget_[i]) return false;
+      if(!fits(i, committed_[i] + slot_change(i, x, y))) return false;
     for(std::uint32_t i = slot_offsets_[v]; i < slot_offsets_[v + 1]; ++i) pending_[i] = slot_change(i, x, y);
     return true;
   }
@@ -186,6 +200,8 @@ public:
   }
 
 private:
+  bool fits(std::uint32_t i, double change) const { return change <= budget_up_[i] && change >= -budget_down_[i]; }
+
   // Change of the slot's subdomain volume when its vertex moves from x to
   // y, its neighbours staying (exact: the volume is linear in one vertex).
   double slot_change(std::uint32_t i, const Vec3& x, const Vec3& y) const
@@ -205,7 +221,7 @@ private:
   std::vector<std::uint32_t> slot_offsets_;           // per vertex, into the slots
   std::vector<std::uint32_t> slot_subdomain_, fan_offsets_;
   std::vector<std::array<std::uint32_t, 2>> fan_;
-  std::vector<double> area_, budget_, committed_, pending_; // per slot
+  std::vector<double> area_, budget_up_, budget_down_, committed_, pending_; // per slot
 };
 
 } // namespace internal

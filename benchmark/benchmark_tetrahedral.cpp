@@ -8,7 +8,9 @@
 //                              [--sizes 10000,100000] [--iterations N] [--speed-tets N]
 //                              (models: hand, dragon, elephant, fandisk, fandisk-features:
 //                              fandisk with its sharp edges protected, detect_features(60))
-//                              [--out FILE.md]
+//                              [--threads N] [--out FILE.md]
+// --threads N caps the threads of every run, the speed section's too
+// (default: all the machine's).
 // --speed-tets N adds the speed section: the kernel alone (array front end)
 // on a raw Mesh_3 mesh of the hand with about N tetrahedra, on 1 and 2
 // threads, against the Laplacian rule with the same step control, all
@@ -125,6 +127,7 @@ int main(int argc, char** argv)
   std::vector<double> sizes = {10000, 100000};
   int iterations = 10;
   double speed_tets = 0;
+  int threads = 0;
   auto split = [](const std::string& s) {
     std::vector<std::string> parts;
     std::stringstream ss(s);
@@ -146,9 +149,15 @@ int main(int argc, char** argv)
     else if(a == "--iterations") iterations = std::stoi(value());
     else if(a == "--out") out = value();
     else if(a == "--speed-tets") speed_tets = std::stod(value());
+    else if(a == "--threads") threads = std::stoi(value());
     else { std::fprintf(stderr, "unknown option %s\n", a.c_str()); return 2; }
   }
   if(smoke) { models = {"hand"}; sizes = {3000}; iterations = 2; speed_tets = 3000; }
+#ifdef CGAL_LINKED_WITH_TBB
+  std::unique_ptr<tbb::global_control> thread_cap;
+  if(threads > 0)
+    thread_cap = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+#endif
   const std::map<std::string, std::string> files = {
     {"hand", "hand.off"}, {"dragon", "ChineseDragon-10kv.off"}, {"elephant", "elephant.off"}, {"fandisk", "fandisk.off"},
     {"fandisk-features", "fandisk.off"}};

@@ -216,6 +216,39 @@ assert r["max_relative_volume_change"] < 1e-3
 assert r["after"]["min_dihedral_angle"] >= r["before"]["min_dihedral_angle"]
 assert r["after"]["inverted_or_flat"] == 0
 PY
+  # The volume bound on a convex mesh, where sliding only loses volume, over
+  # many iterations (polishing's compass search once recorded the volume
+  # change of its last trial instead of the move it made: 0.121% here).
+  python3 - <<'PY'
+import math
+t = (1 + 5 ** 0.5) / 2
+V = [(-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t), (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1)]
+F = [(0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4), (11, 10, 2), (10, 7, 6), (7, 1, 8),
+     (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8), (3, 8, 9), (4, 9, 5), (2, 4, 11), (6, 2, 10), (8, 6, 7), (9, 8, 1)]
+unit = lambda p: tuple(c / math.sqrt(sum(x * x for x in p)) for c in p)
+V = [unit(v) for v in V]
+for level in range(3):  # an icosphere of 1280 triangles
+    mid, G = {}, []
+    def m(a, b):
+        k = (min(a, b), max(a, b))
+        if k not in mid:
+            V.append(unit([(V[a][i] + V[b][i]) / 2 for i in range(3)]))
+            mid[k] = len(V) - 1
+        return mid[k]
+    for a, b, c in F:
+        ab, bc, ca = m(a, b), m(b, c), m(c, a)
+        G += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
+    F = G
+with open("sphere.off", "w") as f:
+    f.write("OFF\n%d %d 0\n" % (len(V), len(F)))
+    f.writelines("%.17g %.17g %.17g\n" % v for v in V)
+    f.writelines("3 %d %d %d\n" % tri for tri in F)
+PY
+  if "$vmo" mesh sphere.off -o sphere.mesh --size 0.15 > out.txt 2> err.txt &&
+     "$vmo" optimize sphere.mesh -o sphere-opt.mesh --iterations 30 --report sphere.json > /dev/null 2>> err.txt; then
+    python3 -c "import json, sys; r = json.load(open('sphere.json')); sys.exit(0 if r['max_relative_volume_change'] <= 1e-3 else 1)" &&
+      ok || bad "sphere, 30 iterations: volume change past the bound ($(python3 -c "import json; print(json.load(open('sphere.json'))['max_relative_volume_change'])"))"
+  else bad "sphere: $(cat err.txt)"; fi
   printf 'OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n' > open.off
   expect_fail "open surface" 1 "open.off: the surface is not closed" "$vmo" mesh open.off -o o.mesh
   expect_fail "missing surface" 1 "none.off: cannot read a surface mesh" "$vmo" mesh none.off -o o.mesh

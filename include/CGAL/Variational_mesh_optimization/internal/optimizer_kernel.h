@@ -1678,6 +1678,7 @@ private:
       const Vec3 from = x_[v];
       const Vec3 from_frame = on_geometry ? boundary_->frames[v] : Vec3{0, 0, 0};
       Vec3 best = from, best_frame = from_frame;
+      int best_k = -1;
       for(int k = 0; k < nd; ++k)
       {
         Vec3 y = from + radius * directions[k], frame = from_frame;
@@ -1685,8 +1686,18 @@ private:
         if(y == from || !improves_star(v, y, largest, c_min, c_max, &failed)) continue;
         best = y;
         best_frame = frame;
+        best_k = k;
       }
       if(best == from) { radius *= 0.5; continue; }
+      // The geometry records the move it last projected (the volume
+      // budget's pending change): project the best one again unless it was
+      // the last, and take it only if it lands where it did.
+      if(on_geometry && best_k != nd - 1)
+      {
+        Vec3 frame = from_frame;
+        if(!(boundary_->project(v, from + radius * directions[best_k], frame) == best)) { radius *= 0.5; continue; }
+        best_frame = frame;
+      }
       moved = true;
       x_[v] = best;
       if(on_geometry)

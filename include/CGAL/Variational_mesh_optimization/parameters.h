@@ -122,9 +122,10 @@ struct Package_parameters : CGAL::Named_function_parameters<T, Tag, Base>
 // volume_tolerance: relative change of each subdomain's volume the boundary
 //   moves may cause, either way (default 1e-3). Before each iteration 3/4 of
 //   the room left on each side (measured on the real volume: after a loss,
-//   more room to gain) is shared among the subdomain's boundary vertices by area, mostly to those of tetrahedra under 20 or over
-//   160 degrees; each vertex's moves stop when its share is spent. A large
-//   value (1) lifts the bound in practice.
+//   more room to gain) is shared among the subdomain's boundary vertices by
+//   area, mostly to those of tetrahedra under 20 or over 160 degrees; each
+//   vertex's moves stop when its share is spent. A large value (1) lifts the
+//   bound in practice.
 // Large ranges may be passed as std::cref(range) to avoid a copy.
 CGAL_VMO_PACKAGE_PARAMETERS(CGAL_VMO_FREE_FUNCTION)
 #undef CGAL_VMO_FREE_FUNCTION

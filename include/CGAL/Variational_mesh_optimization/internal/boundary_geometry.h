@@ -499,9 +499,9 @@ public:
     return q;
   }
 
-  /// Shares out three quarters of the room left on each side of each subdomain's volume allowance,
-  /// by boundary area times `weight`, so the budget follows the elements
-  /// that are still bad.
+  /// Shares out three quarters of the room left on each side of each
+  /// subdomain's volume allowance, by boundary area times `weight`, so the
+  /// budget follows the elements that are still bad.
   void share_budget(const std::vector<float>& weight) { volume_.share(weight); }
 
   /// Whether a concurrent step's cross terms fit the volume allowance (see

@@ -805,6 +805,25 @@ static void test_boundary_classes_on_a_cone()
   }
 }
 
+// A unit cube with a low pyramid on top (apex 8 at height 1.1), its faces
+// oriented outwards, and a volume tolerance of 0.1%.
+static void cube_with_pyramid(std::vector<Vec3>& points, Boundary_description& d)
+{
+  points.clear();
+  for(int i = 0; i < 8; ++i) points.push_back({double(i & 1), double((i >> 1) & 1), double((i >> 2) & 1)});
+  points.push_back({0.5, 0.5, 1.1});
+  d.faces = {{0, 2, 1}, {1, 2, 3}, {4, 5, 8}, {5, 7, 8}, {7, 6, 8}, {6, 4, 8}, {0, 1, 5}, {0, 5, 4},
+             {2, 7, 3}, {2, 6, 7}, {0, 4, 6}, {0, 6, 2}, {1, 7, 5}, {1, 3, 7}};
+  d.volume_tolerance = 1e-3;
+}
+
+static double enclosed_volume(const std::vector<Vec3>& points, const Boundary_description& d)
+{
+  double v = 0;
+  for(const auto& f : d.faces) v += dot(points[f[0]], cross(points[f[1]], points[f[2]])) / 6;
+  return v;
+}
+
 // The volume budget: a unit cube with a low pyramid on top, whose apex (a
 // surface vertex) is asked to slide down one of its faces, which cuts the
 // pyramid. Its own share of the budget (by area) does not let it go 2% of
@@ -814,17 +833,9 @@ static void test_boundary_classes_on_a_cone()
 static void test_volume_budget_shared_again()
 {
   std::vector<Vec3> points;
-  for(int i = 0; i < 8; ++i) points.push_back({double(i & 1), double((i >> 1) & 1), double((i >> 2) & 1)});
-  points.push_back({0.5, 0.5, 1.1});
   Boundary_description d;
-  d.faces = {{0, 2, 1}, {1, 2, 3}, {4, 5, 8}, {5, 7, 8}, {7, 6, 8}, {6, 4, 8}, {0, 1, 5}, {0, 5, 4},
-             {2, 7, 3}, {2, 6, 7}, {0, 4, 6}, {0, 6, 2}, {1, 7, 5}, {1, 3, 7}}; // outwards
-  d.volume_tolerance = 1e-3;
-  auto volume = [&] {
-    double v = 0;
-    for(const auto& f : d.faces) v += dot(points[f[0]], cross(points[f[1]], points[f[2]])) / 6;
-    return v;
-  };
+  cube_with_pyramid(points, d);
+  auto volume = [&] { return enclosed_volume(points, d); };
   const double start_volume = volume(), allowance = d.volume_tolerance * start_volume;
   CHECK(std::abs(start_volume - (1 + 0.1 / 3)) < 1e-12);
   std::vector<std::uint8_t> motion(points.size(), 3);
@@ -841,7 +852,7 @@ static void test_volume_budget_shared_again()
   only_apex[8] = 1;
   g.share_budget(only_apex);
   const Vec3 shared = g.project(8, short_way, frame);
-  g.accept(8);
+  g.accept(8, shared);
   points[8] = shared;
   CHECK_MSG(squared_length(shared - short_way) < 1e-20, "moved to (%g, %g, %g) with the whole budget", shared[0], shared[1],
             shared[2]);
@@ -852,7 +863,7 @@ static void test_volume_budget_shared_again()
     {
       g.share_budget(only_apex);
       points[8] = g.project(8, target, frame);
-      g.accept(8);
+      g.accept(8, points[8]);
       within = within && std::abs(volume() - start_volume) <= allowance * (1 + 1e-9);
     }
   };
@@ -870,6 +881,44 @@ static void test_volume_budget_shared_again()
   CHECK_MSG(squared_length(points[8] - apex) < 1e-20, "stopped at (%g, %g, %g)", points[8][0], points[8][1], points[8][2]);
   head_for(Vec3{0.5, 0.75, 1.05}, 40); // on the face (7, 6, 8): going on loses volume again
   CHECK_MSG(within, "volume change %g, allowance %g", std::abs(volume() - start_volume), allowance);
+}
+
+// A search projects several trials and takes the best, not always the last:
+// the budget commits the change of the move taken. On cube_with_pyramid,
+// with the whole share (3/4 of the allowance) given to the apex, a trial
+// that spends 0.6 of the allowance is taken after a later one that spends
+// almost nothing was projected; asked to go as far again, the apex then has
+// only 0.15 of the allowance left, and the volume stays within it.
+static void test_volume_budget_commits_the_move_taken()
+{
+  std::vector<Vec3> points;
+  Boundary_description d;
+  cube_with_pyramid(points, d);
+  auto volume = [&] { return enclosed_volume(points, d); };
+  const double start_volume = volume(), allowance = d.volume_tolerance * start_volume;
+  std::vector<std::uint8_t> motion(points.size(), 3);
+  Boundary_geometry g(points, d, motion);
+  std::vector<float> only_apex(points.size(), 0.0f);
+  only_apex[8] = 1;
+  g.share_budget(only_apex);
+  // The volume is linear in the apex: the change per unit of the way down.
+  const Vec3 apex = points[8], down{0.75, 0.5, 1.05};
+  points[8] = down;
+  const double per_unit = std::abs(volume() - start_volume);
+  points[8] = apex;
+  auto way_down = [&](double share_of_allowance) { return apex + (share_of_allowance * allowance / per_unit) * (down - apex); };
+  Vec3 frame;
+  const Vec3 taken = g.project(8, way_down(0.6), frame);
+  const Vec3 later = g.project(8, way_down(0.01), frame);
+  CHECK(squared_length(taken - way_down(0.6)) < 1e-20 && squared_length(later - way_down(0.01)) < 1e-20);
+  points[8] = taken;
+  g.accept(8, taken);
+  points[8] = g.project(8, way_down(1.2), frame);
+  g.accept(8, points[8]);
+  const double change = std::abs(volume() - start_volume);
+  CHECK_MSG(change <= Volume_budget::shared_fraction * allowance * (1 + 1e-9), "volume change %g, share %g", change,
+            Volume_budget::shared_fraction * allowance);
+  CHECK_MSG(change > 0.7 * allowance, "volume change %g: the apex stopped short of its share", change);
 }
 
 // Moves accepted one by one can together change the volume by more (their
@@ -1455,6 +1504,7 @@ int main()
   test_symmetric_eigen();
   test_boundary_classes_on_a_cone();
   test_volume_budget_shared_again();
+  test_volume_budget_commits_the_move_taken();
   test_volume_budget_concurrent_cross_terms();
   test_interface_between_subdomains();
   test_sizing_field();

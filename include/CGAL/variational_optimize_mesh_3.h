@@ -245,7 +245,7 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     sliding.caps = VMO::internal::cap_elements(mesh.elements, mesh.number_of_energy_elements, boundary.faces);
     VMO::internal::Boundary_geometry* g = geometry.get();
     sliding.project = [g](std::uint32_t v, const Vec3& p, Vec3& frame) { return g->project(v, p, frame); };
-    sliding.accept = [g](std::uint32_t v) { g->accept(v); };
+    sliding.accept = [g](std::uint32_t v, const Vec3& y) { g->accept(v, y); };
     // Each iteration, the budget left goes to the vertices of the elements
     // that are still bad.
     sliding.before_iteration = [g, &mesh] {

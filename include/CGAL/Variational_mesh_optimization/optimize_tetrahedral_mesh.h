@@ -218,7 +218,7 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
     sliding.caps = internal::cap_elements(mesh.elements, mesh.number_of_energy_elements, boundary.faces);
     internal::Boundary_geometry* g = geometry.get();
     sliding.project = [g](std::uint32_t v, const Vec3& p, Vec3& frame) { return g->project(v, p, frame); };
-    sliding.accept = [g](std::uint32_t v) { g->accept(v); };
+    sliding.accept = [g](std::uint32_t v, const Vec3& y) { g->accept(v, y); };
     // Each iteration, the budget left goes to the vertices of the elements
     // that are still bad.
     sliding.before_iteration = [g, &mesh] {

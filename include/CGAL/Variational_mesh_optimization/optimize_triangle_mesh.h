@@ -243,7 +243,7 @@ Optimization_result optimize_triangle_mesh(PointRange& points, const TriangleRan
   sliding.on_geometry = geometry.on_geometry();
   internal::Boundary_geometry* g = &geometry;
   sliding.project = [g](std::uint32_t v, const Vec3& p, Vec3& frame) { return g->project(v, p, frame); };
-  sliding.accept = [g](std::uint32_t v) { g->accept(v); };
+  sliding.accept = [g](std::uint32_t v, const Vec3& y) { g->accept(v, y); };
 
   // Each triangle keeps the side of its input normal (flat ones never move).
   std::vector<Vec3> references(mesh.elements.size(), Vec3{0, 0, 1});

@@ -512,10 +512,11 @@ public:
   /// without a bound).
   std::vector<double> bounded_volumes() const { return volume_.volumes(); }
 
-  /// Records that vertex v's last projected move was applied.
-  void accept(std::uint32_t v)
+  /// Records that vertex v was moved to y, one of the positions `project`
+  /// returned for it since it last moved (see Volume_budget::accept).
+  void accept(std::uint32_t v, const Vec3& y)
   {
-    if(!volume_.empty()) volume_.accept(v);
+    if(!volume_.empty()) volume_.accept(v, y);
   }
 
   /// The closest point to `p` on the input geometry of vertex v (its patch or

@@ -145,14 +145,15 @@ struct Kernel_options
 // dimension 1 moves along frames[v] (the curve tangent). After each move,
 // `project` brings a vertex with on_geometry[v] set (any motion dimension)
 // back onto its input geometry and gives the frame there; `accept`, if set,
-// is told of each projected move that survived validation. Both are called
+// is told of each projected move that survived validation and where the
+// vertex went (one of the positions projected since it last moved). Both are called
 // concurrently (once per vertex), so they must be thread-safe.
 struct Boundary_motion
 {
   std::vector<Vec3> frames;
   std::vector<std::uint8_t> on_geometry;
   std::function<Vec3(std::uint32_t vertex, const Vec3& position, Vec3& frame)> project;
-  std::function<void(std::uint32_t vertex)> accept;
+  std::function<void(std::uint32_t vertex, const Vec3& position)> accept;
   // Called before each iteration but the first (optional).
   std::function<void()> before_iteration;
   // Whether the boundary accepts a concurrent step (the moves of all
@@ -659,7 +660,7 @@ private:
       const Vec3& d = direction_[v];
       if(!boundary_->on_geometry[v] || (d[0] == 0 && d[1] == 0 && d[2] == 0)) return;
       frames[v] = projected_frame[v];
-      if(boundary_->accept) boundary_->accept(std::uint32_t(v));
+      if(boundary_->accept) boundary_->accept(std::uint32_t(v), x_[v] + d);
     });
   }
 
@@ -1180,8 +1181,7 @@ private:
     const double smallest = radius / 32;
     for(int round = 0; round < 16 && radius >= smallest; ++round)
     {
-      // The first improving direction is taken at once: the volume budget
-      // records only the last projected move of each vertex.
+      // The first improving direction is taken at once.
       bool found = false;
       for(int d = 0; d < nd && !found; ++d)
       {
@@ -1232,7 +1232,7 @@ private:
       if(on_geometry[k])
       {
         boundary_->frames[ends[k]] = frame[k];
-        if(boundary_->accept) boundary_->accept(ends[k]);
+        if(boundary_->accept) boundary_->accept(ends[k], y[k]);
       }
     return true;
   }
@@ -1451,7 +1451,7 @@ private:
         if(on_geometry)
         {
           boundary_->frames[v] = frame;
-          if(boundary_->accept) boundary_->accept(v);
+          if(boundary_->accept) boundary_->accept(v, x_[v]);
         }
         improved = moved = true;
       }
@@ -1496,7 +1496,7 @@ private:
         {
           boundary_->frames[v] = frame;
           if(motion_[v] == 2) tangent_basis(frame, t1, t2);
-          if(boundary_->accept) boundary_->accept(v);
+          if(boundary_->accept) boundary_->accept(v, x_[v]);
         }
         found = moved = true;
       }
@@ -1634,7 +1634,7 @@ private:
       if(on_geometry)
       {
         boundary_->frames[v] = frame;
-        if(boundary_->accept) boundary_->accept(v);
+        if(boundary_->accept) boundary_->accept(v, x_[v]);
       }
       return true;
     };
@@ -1678,7 +1678,6 @@ private:
       const Vec3 from = x_[v];
       const Vec3 from_frame = on_geometry ? boundary_->frames[v] : Vec3{0, 0, 0};
       Vec3 best = from, best_frame = from_frame;
-      int best_k = -1;
       for(int k = 0; k < nd; ++k)
       {
         Vec3 y = from + radius * directions[k], frame = from_frame;
@@ -1686,24 +1685,14 @@ private:
         if(y == from || !improves_star(v, y, largest, c_min, c_max, &failed)) continue;
         best = y;
         best_frame = frame;
-        best_k = k;
       }
       if(best == from) { radius *= 0.5; continue; }
-      // The geometry records the move it last projected (the volume
-      // budget's pending change): project the best one again unless it was
-      // the last, and take it only if it lands where it did.
-      if(on_geometry && best_k != nd - 1)
-      {
-        Vec3 frame = from_frame;
-        if(!(boundary_->project(v, from + radius * directions[best_k], frame) == best)) { radius *= 0.5; continue; }
-        best_frame = frame;
-      }
       moved = true;
       x_[v] = best;
       if(on_geometry)
       {
         boundary_->frames[v] = best_frame;
-        if(boundary_->accept) boundary_->accept(v);
+        if(boundary_->accept) boundary_->accept(v, x_[v]);
       }
     }
     return moved;

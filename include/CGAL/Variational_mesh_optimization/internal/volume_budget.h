@@ -92,6 +92,8 @@ public:
     budget_down_.assign(slot_subdomain_.size(), 0.0);
     committed_.assign(slot_subdomain_.size(), 0.0);
     pending_.assign(slot_subdomain_.size(), 0.0);
+    pending_from_ = points;
+    pending_to_ = points;
   }
 
   bool empty() const { return faces_.empty(); }
@@ -166,12 +168,26 @@ public:
     for(std::uint32_t i = slot_offsets_[v]; i < slot_offsets_[v + 1]; ++i)
       if(!fits(i, committed_[i] + slot_change(i, x, y))) return false;
     for(std::uint32_t i = slot_offsets_[v]; i < slot_offsets_[v + 1]; ++i) pending_[i] = slot_change(i, x, y);
+    if(slot_offsets_[v] < slot_offsets_[v + 1])
+    {
+      pending_from_[v] = x;
+      pending_to_[v] = y;
+    }
     return true;
   }
 
-  void accept(std::uint32_t v)
+  /// Commits v's move to y: a position recorded for v since its last
+  /// commit, from the same start (a search may record several trials and
+  /// take any of them). If y is not the last one recorded, its change is
+  /// measured again, with v's neighbours where they are (where they were
+  /// then, when they have not moved since).
+  void accept(std::uint32_t v, const Vec3& y)
   {
-    for(std::uint32_t i = slot_offsets_[v]; i < slot_offsets_[v + 1]; ++i) committed_[i] += pending_[i];
+    const std::uint32_t first = slot_offsets_[v], last = slot_offsets_[v + 1];
+    if(first == last) return;
+    if(!(y == pending_to_[v]))
+      for(std::uint32_t i = first; i < last; ++i) pending_[i] = slot_change(i, pending_from_[v], y);
+    for(std::uint32_t i = first; i < last; ++i) committed_[i] += pending_[i];
   }
 
   /// For a concurrent step (`moves[v]` added to every vertex at once, each
@@ -222,6 +238,7 @@ private:
   std::vector<std::uint32_t> slot_subdomain_, fan_offsets_;
   std::vector<std::array<std::uint32_t, 2>> fan_;
   std::vector<double> area_, budget_up_, budget_down_, committed_, pending_; // per slot
+  std::vector<Vec3> pending_from_, pending_to_;                               // per vertex: the last recorded move
 };
 
 } // namespace internal

@@ -163,6 +163,46 @@ lines[iv + 1 + t[3]] = "%r %r %r %s" % (q[0], q[1], q[2], ref)
 open("flat.mesh", "w").write("\n".join(lines))
 PY
 expect_fail "flat tetrahedron" 1 "flat.mesh:$((line + 2)): tetrahedron 1 is flat" "$vmo" optimize flat.mesh -o o.mesh
+# the first tetrahedron given twice
+awk -v l=$((line + 1)) -v t=$((line + 2)) 'NR == l { $1 = $1 + 1 } NR == t { first = $0 } /^End/ { print first } { print }' cube.mesh > repeated.mesh
+expect_fail "repeated tetrahedron" 1 "repeated.mesh:$((line + 50)): tetrahedra 1 (line $((line + 2))) and 49 (line $((line + 50))) have the same vertices" "$vmo" optimize repeated.mesh -o o.mesh
+# a new vertex and a tetrahedron on a face of the mesh: on a boundary face,
+# beside the tetrahedron there (they overlap); on an inner face, a third
+# tetrahedron on it
+python3 - <<'PY'
+lines = open("cube.mesh").read().split("\n")
+iv = lines.index("Vertices"); it = lines.index("Tetrahedra")
+nv = int(lines[iv + 1]); nt = int(lines[it + 1])
+pts = [list(map(float, lines[iv + 2 + i].split()[:3])) for i in range(nv)]
+tets = [list(map(int, lines[it + 2 + i].split()[:4])) for i in range(nt)]
+def det(a, b, c, d):
+    u = [b[t] - a[t] for t in range(3)]; v = [c[t] - a[t] for t in range(3)]; w = [d[t] - a[t] for t in range(3)]
+    return u[0]*(v[1]*w[2]-v[2]*w[1]) - u[1]*(v[0]*w[2]-v[2]*w[0]) + u[2]*(v[0]*w[1]-v[1]*w[0])
+count = {}
+for t in tets:
+    for k in range(4):
+        f = tuple(sorted(t[:k] + t[k + 1:])); count[f] = count.get(f, 0) + 1
+def with_tet(face, point, name):
+    out = list(lines)
+    out[iv + 1] = str(nv + 1)
+    out.insert(iv + 2 + nv, "%r %r %r 0" % tuple(point))
+    t = list(face) + [nv + 1]
+    if det(*[(pts + [point])[v - 1] for v in t]) < 0: t[0], t[1] = t[1], t[0]
+    j = out.index("Tetrahedra")
+    out[j + 1] = str(nt + 1)
+    out.insert(j + 2 + nt, "%d %d %d %d 3" % tuple(t))
+    open(name, "w").write("\n".join(out))
+# a boundary face of the first tetrahedron, and a point just inside it, towards that tetrahedron's fourth vertex
+t = tets[0]
+k = next(k for k in range(4) if count[tuple(sorted(t[:k] + t[k + 1:]))] == 1)
+face = t[:k] + t[k + 1:]
+c = [sum(pts[v - 1][i] for v in face) / 3 for i in range(3)]
+with_tet(face, [c[i] + 0.1 * (pts[t[k] - 1][i] - c[i]) for i in range(3)], "overlap.mesh")
+inner = next(f for f, n in count.items() if n == 2)
+with_tet(inner, [5.0, 5.5, 6.0], "three.mesh")
+PY
+expect_fail "overlapping tetrahedra" 1 "overlap: both lie on the same side of their face" "$vmo" optimize overlap.mesh -o o.mesh
+expect_fail "face of three tetrahedra" 1 "is shared by 3 tetrahedra" "$vmo" optimize three.mesh -o o.mesh
 printf 'MeshVersionFormatted 2\nDimension 2\nVertices\n0\nEnd\n' > dim2.mesh
 expect_fail "dimension 2" 1 "dim2.mesh:2: dimension 2 is not supported" "$vmo" optimize dim2.mesh -o o.mesh
 printf 'MeshVersionFormatted 2\nDimension 3\nVertices\n1\n0 0 0 0\nEnd\n' > notets.mesh

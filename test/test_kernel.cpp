@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <functional>
+#include <limits>
 #include <map>
 #include <string>
 #include <cmath>
@@ -1193,6 +1194,39 @@ static void test_bad_input_is_rejected()
   thrown = false;
   try { VMO::optimize_tetrahedral_mesh(m.points, m.tets, VMO::parameters::mu(1.5)); } catch(const std::invalid_argument&) { thrown = true; }
   CHECK(thrown);
+  auto message = [&](std::vector<std::array<double, 3>>& points, const std::vector<std::array<int, 4>>& tets) {
+    try { VMO::optimize_tetrahedral_mesh(points, tets); }
+    catch(const std::invalid_argument& e) { return std::string(e.what()); }
+    return std::string();
+  };
+  auto repeated = m.tets;
+  repeated.push_back(repeated[3]);
+  CHECK(message(m.points, repeated).find("tetrahedra 3 and " + std::to_string(m.tets.size()) + " have the same vertices") !=
+        std::string::npos);
+  // A tetrahedron on each face of the first one, towards its centroid: on
+  // its boundary faces the two overlap, on its inner faces three share one.
+  auto points = m.points;
+  std::array<double, 3> centroid{0, 0, 0};
+  for(int v : m.tets[0])
+    for(int c = 0; c < 3; ++c) centroid[c] += 0.25 * m.points[v][c];
+  points.push_back(centroid);
+  int overlaps = 0, shared_by_three = 0;
+  for(int k = 0; k < 4; ++k)
+  {
+    std::array<int, 4> t = m.tets[0];
+    t[k] = int(points.size()) - 1; // replaces the vertex opposite the face: same orientation
+    auto tets = m.tets;
+    tets.push_back(t);
+    const std::string what = message(points, tets);
+    overlaps += what.find("overlap: both lie on the same side of their face") != std::string::npos;
+    shared_by_three += what.find("is shared by 3 tetrahedra") != std::string::npos;
+  }
+  CHECK_MSG(overlaps > 0 && shared_by_three > 0 && overlaps + shared_by_three == 4, "%d overlaps, %d shared by three",
+            overlaps, shared_by_three);
+  points = m.points;
+  points[4][1] = std::numeric_limits<double>::quiet_NaN();
+  CHECK(message(points, m.tets) == "point 4 has a non-finite coordinate");
+  CHECK(m.points == start);
 }
 
 // A fan: every tetrahedron shares one vertex (an off-centre point inside a

@@ -76,7 +76,9 @@ struct Tetrahedral_input
 };
 
 // Accepts either orientation convention as long as it is consistent; a flat
-// tetrahedron, or one oriented against all the others, is an error.
+// tetrahedron, one oriented against all the others, a tetrahedron given
+// twice, a face of more than two tetrahedra or two tetrahedra on the same
+// side of their common face is an error.
 Tetrahedral_input read_tetrahedral_mesh(const std::string& file, Medit_mesh mesh)
 {
   Tetrahedral_input in;
@@ -111,6 +113,23 @@ Tetrahedral_input read_tetrahedral_mesh(const std::string& file, Medit_mesh mesh
   in.tets = m.tetrahedra;
   if(in.flipped)
     for(auto& t : in.tets) std::swap(t[2], t[3]);
+  VMO::internal::Misplaced_face bad;
+  if(VMO::internal::find_misplaced_face(in.tets, bad))
+  {
+    auto tet = [&](std::uint32_t t) { return std::to_string(t + 1) + " (line " + std::to_string(m.tetrahedron_lines[t]) + ")"; };
+    const std::string where = file + ":" + std::to_string(m.tetrahedron_lines[bad.second_tet]) + ": ";
+    const std::string pair = "tetrahedra " + tet(bad.first_tet) + " and " + tet(bad.second_tet);
+    const std::string face = "face " + std::to_string(bad.vertices[0] + 1) + " " + std::to_string(bad.vertices[1] + 1) + " " +
+                             std::to_string(bad.vertices[2] + 1);
+    switch(bad.kind)
+    {
+    case VMO::internal::Misplaced_face::REPEATED_TETRAHEDRON: throw File_error(where + pair + " have the same vertices");
+    case VMO::internal::Misplaced_face::SHARED_BY_MORE_THAN_TWO:
+      throw File_error(where + face + " is shared by " + std::to_string(bad.tetrahedra) + " tetrahedra, among them " +
+                       tet(bad.first_tet) + " and " + tet(bad.second_tet));
+    default: throw File_error(where + pair + " overlap: both lie on the same side of their " + face);
+    }
+  }
   return in;
 }
 

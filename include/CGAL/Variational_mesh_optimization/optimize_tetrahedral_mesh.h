@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <type_traits>
@@ -128,9 +129,11 @@ std::vector<Optimization_result::Subdomain_volume> subdomain_volumes(const std::
 /// `maximum_running_time` (none), `vertex_is_constrained_map`, `do_project`
 /// (true), `verbose`.
 ///
-/// Throws std::invalid_argument for an index out of range, a tetrahedron that
-/// is not positively oriented or an invalid parameter; the points are then
-/// unchanged.
+/// Throws std::invalid_argument for an index out of range, a non-finite
+/// coordinate, a tetrahedron that is not positively oriented, a tetrahedron
+/// given twice, a face shared by more than two tetrahedra or by two on the
+/// same side of it (overlapping tetrahedra), or an invalid parameter; the
+/// points are then unchanged.
 template <class PointRange, class TetRange, class NamedParameters = CGAL::parameters::Default_named_parameters>
 Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange& tets,
                                               const NamedParameters& np = CGAL::parameters::default_values())
@@ -141,7 +144,12 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
 
   const std::size_t n = points.size();
   std::vector<Vec3> x(n);
-  for(std::size_t i = 0; i < n; ++i) x[i] = Vec3{double(points[i][0]), double(points[i][1]), double(points[i][2])};
+  for(std::size_t i = 0; i < n; ++i)
+  {
+    x[i] = Vec3{double(points[i][0]), double(points[i][1]), double(points[i][2])};
+    if(!std::isfinite(x[i][0]) || !std::isfinite(x[i][1]) || !std::isfinite(x[i][2]))
+      throw std::invalid_argument("point " + std::to_string(i) + " has a non-finite coordinate");
+  }
   std::vector<Kernel::Element_vertices> elements(tets.size());
   for(std::size_t t = 0; t < tets.size(); ++t)
   {
@@ -156,6 +164,21 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
     const Vec3 p[4] = {x[elements[t][0]], x[elements[t][1]], x[elements[t][2]], x[elements[t][3]]};
     if(!internal::Tetrahedron_element::is_positive_exact(p))
       throw std::invalid_argument("tetrahedron " + std::to_string(t) + " is not positively oriented");
+  }
+  internal::Misplaced_face bad;
+  if(internal::find_misplaced_face(elements, bad))
+  {
+    const std::string pair = "tetrahedra " + std::to_string(bad.first_tet) + " and " + std::to_string(bad.second_tet);
+    const std::string face = "face (" + std::to_string(bad.vertices[0]) + ", " + std::to_string(bad.vertices[1]) + ", " +
+                             std::to_string(bad.vertices[2]) + ")";
+    switch(bad.kind)
+    {
+    case internal::Misplaced_face::REPEATED_TETRAHEDRON: throw std::invalid_argument(pair + " have the same vertices");
+    case internal::Misplaced_face::SHARED_BY_MORE_THAN_TWO:
+      throw std::invalid_argument(face + " is shared by " + std::to_string(bad.tetrahedra) + " tetrahedra, among them " +
+                                  std::to_string(bad.first_tet) + " and " + std::to_string(bad.second_tet));
+    default: throw std::invalid_argument(pair + " overlap: both lie on the same side of their " + face);
+    }
   }
 
   using CGAL::parameters::choose_parameter;

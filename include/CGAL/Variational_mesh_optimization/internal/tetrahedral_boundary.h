@@ -121,6 +121,97 @@ void subdomain_boundary_faces(const TetRange& tets, std::size_t count, const std
   }
 }
 
+/// A face that no valid tetrahedral mesh has: one of two tetrahedra with the
+/// same vertices, one shared by more than two tetrahedra, or one shared by
+/// two that lie on the same side of it (they overlap).
+struct Misplaced_face
+{
+  enum Kind { REPEATED_TETRAHEDRON, SHARED_BY_MORE_THAN_TWO, OVERLAP };
+  Kind kind;
+  std::array<std::uint32_t, 3> vertices; // sorted
+  std::uint32_t first_tet, second_tet;   // first_tet < second_tet share it (the repeated ones, or on the same side)
+  std::size_t tetrahedra;                // how many share it
+};
+
+/// Looks for a misplaced face among the faces of the positively oriented
+/// tetrahedra `tets` (a random-access range); true, and `bad` set to the
+/// first one in the order of the faces' vertices, if there is one. Linear
+/// time: faces are bucketed by their smallest vertex.
+template <class TetRange>
+bool find_misplaced_face(const TetRange& tets, Misplaced_face& bad)
+{
+  struct Entry
+  {
+    std::uint32_t b, c, tet; // the face's two larger vertices
+    bool even;               // its outward orientation is an even permutation of (a, b, c)
+  };
+  auto for_each_face = [&](auto&& visit) {
+    for(std::size_t t = 0; t < std::size_t(tets.size()); ++t)
+      for(int k = 0; k < 4; ++k)
+      {
+        const int* p = Tetrahedron_element::relabel(k);
+        const std::uint32_t o[3] = {std::uint32_t(tets[t][p[1]]), std::uint32_t(tets[t][p[2]]), std::uint32_t(tets[t][p[3]])};
+        // Rotated to start at its smallest vertex, an even permutation goes up.
+        const int m = o[0] < o[1] ? (o[0] < o[2] ? 0 : 2) : (o[1] < o[2] ? 1 : 2);
+        const std::uint32_t b = o[(m + 1) % 3], c = o[(m + 2) % 3];
+        visit(o[m], Entry{(std::min)(b, c), (std::max)(b, c), std::uint32_t(t), b < c});
+      }
+  };
+  std::uint32_t n = 0;
+  for_each_face([&](std::uint32_t a, const Entry& e) { n = (std::max)(n, (std::max)(a, e.c) + 1); });
+  std::vector<std::size_t> offset(std::size_t(n) + 1, 0);
+  for_each_face([&](std::uint32_t a, const Entry&) { ++offset[a + 1]; });
+  for(std::size_t a = 0; a < n; ++a) offset[a + 1] += offset[a];
+  std::vector<Entry> entries(offset[n]);
+  std::vector<std::size_t> next(offset.begin(), offset.end() - 1);
+  for_each_face([&](std::uint32_t a, const Entry& e) { entries[next[a]++] = e; });
+  auto same_vertices = [&](std::uint32_t s, std::uint32_t t) {
+    std::array<std::uint32_t, 4> u, v;
+    for(int k = 0; k < 4; ++k) { u[k] = std::uint32_t(tets[s][k]); v[k] = std::uint32_t(tets[t][k]); }
+    std::sort(u.begin(), u.end());
+    std::sort(v.begin(), v.end());
+    return u == v;
+  };
+  for(std::uint32_t a = 0; a < n; ++a)
+  {
+    const auto first = entries.begin() + std::ptrdiff_t(offset[a]), last = entries.begin() + std::ptrdiff_t(offset[a + 1]);
+    std::sort(first, last, [](const Entry& x, const Entry& y) {
+      return x.b < y.b || (x.b == y.b && (x.c < y.c || (x.c == y.c && x.tet < y.tet)));
+    });
+    for(auto i = first; i != last;)
+    {
+      auto j = i + 1;
+      while(j != last && j->b == i->b && j->c == i->c) ++j;
+      const std::size_t count = std::size_t(j - i);
+      if(count > 1)
+      {
+        Misplaced_face f{Misplaced_face::OVERLAP, {a, i->b, i->c}, 0, 0, count};
+        bool same_side = false;
+        for(auto x = i; x != j; ++x)
+          for(auto y = x + 1; y != j; ++y)
+            if(x->even == y->even)
+            {
+              if(!same_side || same_vertices(x->tet, y->tet)) { f.first_tet = x->tet; f.second_tet = y->tet; }
+              if(same_vertices(x->tet, y->tet)) f.kind = Misplaced_face::REPEATED_TETRAHEDRON;
+              same_side = true;
+            }
+        if(f.kind != Misplaced_face::REPEATED_TETRAHEDRON && count > 2)
+        {
+          f.kind = Misplaced_face::SHARED_BY_MORE_THAN_TWO;
+          if(!same_side) { f.first_tet = i->tet; f.second_tet = (i + 1)->tet; }
+        }
+        if(same_side || count > 2)
+        {
+          bad = f;
+          return true;
+        }
+      }
+      i = j;
+    }
+  }
+  return false;
+}
+
 /// Outward boundary faces of positively oriented tetrahedra.
 template <class TetRange>
 std::vector<std::array<std::uint32_t, 3>> boundary_faces(const TetRange& tets)

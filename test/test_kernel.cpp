@@ -806,6 +806,42 @@ static void test_boundary_classes_on_a_cone()
   }
 }
 
+// A sharp crease that fades out: the open surface z = a(x) |y| on a 9 x 5
+// grid, a(x) = 2 - 0.45 x down to 0.1, so the faces across the line y = 0
+// turn by 2 atan(a): 127 degrees at x = 0, 66 at x = 3, 23 at x = 4. The
+// angle alone finds the crease from the border to (3, 0), which ends it: a
+// corner, unless cone tips slide; then it slides like one. Marked, the
+// crease keeps its end a corner; its end on the border stays a corner in
+// any case.
+static void test_corner_of_a_detected_crease()
+{
+  std::vector<Vec3> points;
+  for(int x = 0; x <= 8; ++x)
+    for(int y = -2; y <= 2; ++y) points.push_back({double(x), double(y), (std::max)(0.1, 2 - 0.45 * x) * std::abs(double(y))});
+  auto index = [](int x, int y) { return std::uint32_t(5 * x + y + 2); };
+  Boundary_description d;
+  for(int x = 0; x < 8; ++x)
+    for(int y = -2; y < 2; ++y)
+    {
+      d.faces.push_back({index(x, y), index(x + 1, y), index(x + 1, y + 1)});
+      d.faces.push_back({index(x, y), index(x + 1, y + 1), index(x, y + 1)});
+    }
+  const std::uint32_t end = index(3, 0), middle = index(1, 0), on_border = index(0, 0);
+  for(int mode = 0; mode < 3; ++mode)
+  {
+    Boundary_description e = d;
+    if(mode > 0) e.cone_tip_tolerance = 0.05;
+    if(mode == 2) e.marked_edges = {{index(0, 0), index(1, 0)}, {index(1, 0), index(2, 0)}, {index(2, 0), index(3, 0)}};
+    std::vector<std::uint8_t> motion(points.size(), 3);
+    Boundary_geometry g(points, e, motion);
+    const auto expected = mode == 1 ? Boundary_geometry::SURFACE : Boundary_geometry::CORNER;
+    CHECK_MSG(g.vertex_class(end) == expected, "mode %d: the crease's end has class %d", mode, int(g.vertex_class(end)));
+    CHECK_MSG(g.vertex_class(middle) == Boundary_geometry::CURVE, "mode %d: class %d", mode, int(g.vertex_class(middle)));
+    CHECK(g.vertex_class(on_border) == Boundary_geometry::CORNER);
+    CHECK(motion[end] == (mode == 1 ? 2 : 0));
+  }
+}
+
 // A unit cube with a low pyramid on top (apex 8 at height 1.1), its faces
 // oriented outwards, and a volume tolerance of 0.1%.
 static void cube_with_pyramid(std::vector<Vec3>& points, Boundary_description& d)
@@ -1537,6 +1573,7 @@ int main()
   test_largest_angle_edge();
   test_symmetric_eigen();
   test_boundary_classes_on_a_cone();
+  test_corner_of_a_detected_crease();
   test_volume_budget_shared_again();
   test_volume_budget_commits_the_move_taken();
   test_volume_budget_concurrent_cross_terms();

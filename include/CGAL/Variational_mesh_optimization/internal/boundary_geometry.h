@@ -20,7 +20,9 @@
 //   unless the curve turns there by more than `curve_corner_angle` (30
 //   degrees) or the tensor has lambda3 > tan^2(feature_angle / 2) * lambda1;
 //   its tangent joins its two curve neighbours.
-// - Every other vertex on a feature edge, and every marked corner, is a corner.
+// - Every other vertex on a feature edge, and every marked corner, is a corner,
+//   except one whose feature edges the angle alone found and whose faces lie
+//   in one patch: with a cone-tip tolerance it slides like a cone tip.
 // Curves are the feature edges joined at curve vertices; corners end them.
 #ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_BOUNDARY_GEOMETRY_H
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_BOUNDARY_GEOMETRY_H
@@ -229,12 +231,13 @@ public:
     std::vector<std::uint32_t> parent(nf);
     for(std::size_t f = 0; f < nf; ++f) parent[f] = std::uint32_t(f);
     const long long detected = LLONG_MIN;
-    std::vector<std::tuple<std::uint32_t, std::uint32_t, long long>> features; // (a, b, label)
+    // (a, b, label, found by the feature angle alone)
+    std::vector<std::tuple<std::uint32_t, std::uint32_t, long long, bool>> features;
     for(std::size_t i = 0; i < uses.size();)
     {
       std::size_t j = i + 1;
       while(j < uses.size() && uses[j].a == uses[i].a && uses[j].b == uses[i].b) ++j;
-      bool feature = j - i != 2;
+      bool feature = j - i != 2, by_angle = false;
       if(!feature)
       {
         const std::uint32_t f0 = uses[i].face, f1 = uses[i + 1].face;
@@ -246,18 +249,18 @@ public:
         {
           double c = dot(area[f0], area[f1]) / std::sqrt(squared_length(area[f0]) * squared_length(area[f1]));
           if(same_direction(d.faces[f0], d.faces[f1], uses[i].a, uses[i].b)) c = -c;
-          feature = !(c >= cos_feature);
+          feature = by_angle = !(c >= cos_feature);
         }
         if(!feature) parent[find(parent, f0)] = find(parent, f1);
       }
-      if(feature) features.emplace_back(uses[i].a, uses[i].b, detected);
+      if(feature) features.emplace_back(uses[i].a, uses[i].b, detected, by_angle);
       i = j;
     }
     for(std::size_t e = 0; e < d.marked_edges.size(); ++e)
     {
       std::uint32_t a = d.marked_edges[e][0], b = d.marked_edges[e][1];
       if(a > b) std::swap(a, b);
-      features.emplace_back(a, b, d.edge_label.empty() ? 0LL : d.edge_label[e]);
+      features.emplace_back(a, b, d.edge_label.empty() ? 0LL : d.edge_label[e], false);
     }
     // One entry per edge; a marked label wins over a detected one.
     std::sort(features.begin(), features.end(), [](const auto& x, const auto& y) {
@@ -320,11 +323,13 @@ public:
     const std::uint32_t none = UINT32_MAX;
     std::vector<std::uint32_t> feature_count(n, 0);
     std::vector<std::array<std::uint32_t, 2>> vertex_features(n, {none, none});
+    std::vector<char> on_given_feature(n, 0); // a feature edge not found by the angle alone
     for(std::size_t e = 0; e < features.size(); ++e)
       for(std::uint32_t v : {std::get<0>(features[e]), std::get<1>(features[e])})
       {
         if(feature_count[v] < 2) vertex_features[v][feature_count[v]] = std::uint32_t(e);
         ++feature_count[v];
+        if(!std::get<3>(features[e])) on_given_feature[v] = 1;
       }
     auto other_end = [&](std::uint32_t e, std::uint32_t v) {
       return std::get<0>(features[e]) == v ? std::get<1>(features[e]) : std::get<0>(features[e]);
@@ -366,6 +371,17 @@ public:
           const Vec3 t = b - a;
           frames_[v] = (1.0 / std::sqrt(squared_length(t))) * t;
         }
+      }
+      // Where only the feature angle makes a corner, on one patch (the end,
+      // turn or branch of a sharp crease that a smooth-domain mesh follows
+      // in zig-zags and pieces), the vertex slides like a cone tip.
+      if(c == CORNER && slide_cone_tips && feature_count[v] > 0 && !on_given_feature[v] && !several_patches[v] &&
+         (d.corner.empty() || !d.corner[v]) && lambda[0] > 0)
+      {
+        c = SURFACE;
+        cone_tip_[v] = 1;
+        frames_[v] = axis[0];
+        home_[v] = vertex_patch[v];
       }
       class_[v] = c;
       if(motion[v] != 0) motion[v] = c == SURFACE ? (tolerance_ > 0 ? 3 : 2) : c == CURVE ? 1 : 0;

@@ -1,0 +1,64 @@
+#!/bin/bash
+# Robustness sweep over CGAL's sample surfaces: each is meshed by `vmo mesh`
+# (as a smooth domain and with --features), then optimized with ten option
+# sets; every run must succeed and keep the invariants: no inverted or flat
+# tetrahedron, each subdomain's volume within --volume-tolerance when the
+# boundary slides, boundary vertices within 1e-6 of the diagonal of the
+# input when projected exactly, the worst angles no worse than the input's,
+# and `vmo quality` must accept the result. Prints one line per run and
+# "FAIL ..." lines; exits 1 if any run failed. About 4 minutes.
+#
+#   bash benchmark/sweep_samples.sh [VMO] [WORK_DIR]
+# VMO defaults to ./build/vmo, WORK_DIR to a new temporary directory; the
+# surfaces come from CGAL's data archive (package libcgal-demo, installed by
+# scripts/setup.sh).
+vmo=$(realpath "${1:-./build/vmo}")
+work=${2:-$(mktemp -d)}
+archive=/usr/share/doc/libcgal-dev/data.tar.gz
+[ -x "$vmo" ] || { echo "no vmo at $vmo"; exit 2; }
+[ -f "$archive" ] || { echo "no $archive (install libcgal-demo)"; exit 2; }
+mkdir -p "$work" && cd "$work" || exit 2
+samples="anchor cheese couplingdown cube-meshed pinion_small rotor_small joint tripod bull"
+tar xzf "$archive" $(for m in $samples; do echo "data/meshes/$m.off"; done) || exit 2
+data=$work/data/meshes
+failed=0
+for m in $samples; do
+  [ -f "$data/$m.off" ] || { echo "FAIL $m: $data/$m.off is missing"; failed=1; continue; }
+  for features in "" "--features"; do
+    tag=$m${features:+-f}
+    if ! "$vmo" mesh "$data/$m.off" -o "$tag.mesh" $features > mesh.log 2>&1; then
+      echo "FAIL mesh $tag: $(tail -1 mesh.log)"; failed=1; continue
+    fi
+    i=0
+    for opts in "" "--isometric" "--mu 0.3 --iterations 30" "--sizing uniform" "--volume-tolerance 0.0001" \
+                "--surface-tolerance 0.001" "--no-projection" "--fixed-boundary" "--feature-angle 30 --threads 1" \
+                "--time-limit 0.05"; do
+      i=$((i + 1))
+      if ! "$vmo" optimize "$tag.mesh" -o "$tag-$i.mesh" --report "$tag-$i.json" $opts > run.log 2> err.log; then
+        echo "FAIL optimize $tag [$opts]: $(cat err.log)"; failed=1; continue
+      fi
+      python3 - "$tag-$i.json" "$tag" "$opts" <<'PY' || failed=1
+import json, sys
+r = json.load(open(sys.argv[1])); tag, opts = sys.argv[2], sys.argv[3]
+b, a = r["before"], r["after"]
+problems = []
+if a["inverted_or_flat"] != 0: problems.append("inverted or flat tetrahedra")
+if not r["fixed_boundary"] and r["max_relative_volume_change"] > r["volume_tolerance"] * (1 + 1e-9):
+    problems.append("volume change %g" % r["max_relative_volume_change"])
+if r["projection"] and r["surface_tolerance"] == 0 and r["max_distance_to_input_boundary_relative"] > 1e-6:
+    problems.append("distance to the input %g" % r["max_distance_to_input_boundary_relative"])
+if a["min_dihedral_angle"] < b["min_dihedral_angle"] - 1e-9: problems.append("smallest angle lowered")
+if a["max_dihedral_angle"] > b["max_dihedral_angle"] + 1e-9: problems.append("largest angle raised")
+print("%-16s %-32s %6.2f / %6.2f -> %6.2f / %6.2f  under 10: %4d -> %4d  volume %.4f%%" % (
+    tag, opts or "(defaults)", b["min_dihedral_angle"], b["max_dihedral_angle"], a["min_dihedral_angle"],
+    a["max_dihedral_angle"], b["tetrahedra_min_dihedral_below_10"], a["tetrahedra_min_dihedral_below_10"],
+    100 * r["max_relative_volume_change"]))
+for p in problems: print("FAIL %s [%s]: %s" % (tag, opts, p))
+sys.exit(1 if problems else 0)
+PY
+      "$vmo" quality "$tag-$i.mesh" > /dev/null 2> q.log || { echo "FAIL quality $tag [$opts]: $(cat q.log)"; failed=1; }
+    done
+  done
+done
+[ $failed -eq 0 ] && echo "all runs kept the invariants" || echo "some runs FAILED"
+exit $failed

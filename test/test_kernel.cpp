@@ -810,9 +810,9 @@ static void test_boundary_classes_on_a_cone()
 // grid, a(x) = 2 - 0.45 x down to 0.1, so the faces across the line y = 0
 // turn by 2 atan(a): 127 degrees at x = 0, 66 at x = 3, 23 at x = 4. The
 // angle alone finds the crease from the border to (3, 0), which ends it: a
-// corner, unless cone tips slide; then it slides like one. Marked, the
-// crease keeps its end a corner; its end on the border stays a corner in
-// any case.
+// corner, unless cone tips and detected corners slide (as on tetrahedral
+// meshes); then it slides like a cone tip. Marked, the crease keeps its end
+// a corner; its end on the border stays a corner in any case.
 static void test_corner_of_a_detected_crease()
 {
   std::vector<Vec3> points;
@@ -827,10 +827,13 @@ static void test_corner_of_a_detected_crease()
       d.faces.push_back({index(x, y), index(x + 1, y + 1), index(x, y + 1)});
     }
   const std::uint32_t end = index(3, 0), middle = index(1, 0), on_border = index(0, 0);
-  for(int mode = 0; mode < 3; ++mode)
+  // Modes: no cone-tip tolerance; one, with slide_detected_corners; the
+  // same with the crease marked; a tolerance without slide_detected_corners.
+  for(int mode = 0; mode < 4; ++mode)
   {
     Boundary_description e = d;
     if(mode > 0) e.cone_tip_tolerance = 0.05;
+    e.slide_detected_corners = mode == 1 || mode == 2;
     if(mode == 2) e.marked_edges = {{index(0, 0), index(1, 0)}, {index(1, 0), index(2, 0)}, {index(2, 0), index(3, 0)}};
     std::vector<std::uint8_t> motion(points.size(), 3);
     Boundary_geometry g(points, e, motion);

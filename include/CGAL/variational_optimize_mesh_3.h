@@ -183,6 +183,7 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     // Vertices where the boundary is sharp but no feature edge passes (a
     // smooth-domain mesh of a sharp object) slide, kept from cutting it.
     boundary.cone_tip_tolerance = choose_parameter(get_parameter(np, VMO::internal_np::deviation_tolerance), 0.05);
+    boundary.slide_detected_corners = true; // no detection here: for consistency with the array front end
     if(!(boundary.cone_tip_tolerance >= 0)) throw std::invalid_argument("deviation_tolerance must not be negative");
     // Each subdomain's boundary, for the volume bound: the facets of its
     // cells that no cell of the same subdomain shares, out of the cell.

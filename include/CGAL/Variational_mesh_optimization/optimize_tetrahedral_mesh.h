@@ -206,6 +206,7 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
   // Vertices where the boundary is sharp but no feature edge passes (a
   // smooth-domain mesh of a sharp object) slide, kept from cutting it.
   boundary.cone_tip_tolerance = choose_parameter(get_parameter(np, internal_np::deviation_tolerance), 0.05);
+  boundary.slide_detected_corners = true;
   if(!(boundary.cone_tip_tolerance >= 0)) throw std::invalid_argument("deviation_tolerance must not be negative");
   auto volumes = internal::subdomain_volumes(x, elements, tet_labels);
   if(!fixed && boundary.volume_tolerance < std::numeric_limits<double>::infinity())

@@ -22,7 +22,8 @@
 //   its tangent joins its two curve neighbours.
 // - Every other vertex on a feature edge, and every marked corner, is a corner,
 //   except one whose feature edges the angle alone found and whose faces lie
-//   in one patch: with a cone-tip tolerance it slides like a cone tip.
+//   in one patch: with a cone-tip tolerance and `slide_detected_corners` it
+//   slides like a cone tip.
 // Curves are the feature edges joined at curve vertices; corners end them.
 #ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_BOUNDARY_GEOMETRY_H
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_BOUNDARY_GEOMETRY_H
@@ -177,6 +178,12 @@ struct Boundary_description
   // the smaller of the two when both are set), which keeps it from cutting
   // the tip.
   double cone_tip_tolerance = std::numeric_limits<double>::infinity();
+  // With a finite cone_tip_tolerance, a vertex that only the feature angle
+  // makes a corner (the end, turn or branch of detected sharp edges, its
+  // faces in one patch) slides like a cone tip too. Tetrahedral front ends
+  // set it; on surfaces, where the distance to the input is what counts,
+  // such corners stay.
+  bool slide_detected_corners = false;
   // Project surface vertices by a local walk from the face each was last
   // projected onto (fast), rather than by a search of the patch's tree (the
   // globally closest point). Both keep vertices on the input; the walk
@@ -375,7 +382,8 @@ public:
       // Where only the feature angle makes a corner, on one patch (the end,
       // turn or branch of a sharp crease that a smooth-domain mesh follows
       // in zig-zags and pieces), the vertex slides like a cone tip.
-      if(c == CORNER && slide_cone_tips && feature_count[v] > 0 && !on_given_feature[v] && !several_patches[v] &&
+      if(c == CORNER && slide_cone_tips && d.slide_detected_corners && feature_count[v] > 0 && !on_given_feature[v] &&
+         !several_patches[v] &&
          (d.corner.empty() || !d.corner[v]) && lambda[0] > 0)
       {
         c = SURFACE;

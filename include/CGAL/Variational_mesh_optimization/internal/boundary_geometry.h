@@ -382,9 +382,8 @@ public:
       // Where only the feature angle makes a corner, on one patch (the end,
       // turn or branch of a sharp crease that a smooth-domain mesh follows
       // in zig-zags and pieces), the vertex slides like a cone tip.
-      if(c == CORNER && slide_cone_tips && d.slide_detected_corners && feature_count[v] > 0 && !on_given_feature[v] &&
-         !several_patches[v] &&
-         (d.corner.empty() || !d.corner[v]) && lambda[0] > 0)
+      const bool detected_only = feature_count[v] > 0 && !on_given_feature[v] && (d.corner.empty() || !d.corner[v]);
+      if(c == CORNER && detected_only && slide_cone_tips && d.slide_detected_corners && !several_patches[v] && lambda[0] > 0)
       {
         c = SURFACE;
         cone_tip_[v] = 1;

@@ -187,12 +187,14 @@ bool find_misplaced_face(const TetRange& tets, Misplaced_face& bad)
       {
         Misplaced_face f{Misplaced_face::OVERLAP, {a, i->b, i->c}, 0, 0, count};
         bool same_side = false;
+        // The first pair on the same side, or the first repeated one.
         for(auto x = i; x != j; ++x)
           for(auto y = x + 1; y != j; ++y)
-            if(x->even == y->even)
+            if(x->even == y->even && f.kind != Misplaced_face::REPEATED_TETRAHEDRON)
             {
-              if(!same_side || same_vertices(x->tet, y->tet)) { f.first_tet = x->tet; f.second_tet = y->tet; }
-              if(same_vertices(x->tet, y->tet)) f.kind = Misplaced_face::REPEATED_TETRAHEDRON;
+              const bool repeated = same_vertices(x->tet, y->tet);
+              if(!same_side || repeated) { f.first_tet = x->tet; f.second_tet = y->tet; }
+              if(repeated) f.kind = Misplaced_face::REPEATED_TETRAHEDRON;
               same_side = true;
             }
         if(f.kind != Misplaced_face::REPEATED_TETRAHEDRON && count > 2)

@@ -218,6 +218,14 @@ int main(int argc, char** argv)
           CGAL::variational_optimize_mesh_3(
             c, VMO::parameters::mu(1.0).fixed_boundary(false).convergence_tolerance(0.0).number_of_iterations(iterations));
         });
+        // The triangulation then covers the domain only (remove_cells_outside_complex.h).
+        run("VMO conformal, sliding, outside cells removed", iterations, [&](Complex& c) {
+          CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0)
+                                                 .fixed_boundary(false)
+                                                 .remove_outside_cells(true)
+                                                 .convergence_tolerance(0.0)
+                                                 .number_of_iterations(iterations));
+        });
         run("VMO conformal, sliding, volume unbounded", iterations, [&](Complex& c) {
           CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0)
                                                  .fixed_boundary(false)
@@ -292,6 +300,14 @@ int main(int argc, char** argv)
               pipeline(c);
               const double t0 = now();
               CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0).fixed_boundary(false).number_of_iterations(iterations));
+              pipeline_vmo_seconds = now() - t0;
+            });
+            rows.back().seconds = pipeline_vmo_seconds;
+            run("  then VMO conformal, sliding, outside cells removed", iterations, [&](Complex& c) {
+              pipeline(c);
+              const double t0 = now();
+              CGAL::variational_optimize_mesh_3(
+                c, VMO::parameters::mu(1.0).fixed_boundary(false).remove_outside_cells(true).number_of_iterations(iterations));
               pipeline_vmo_seconds = now() - t0;
             });
             rows.back().seconds = pipeline_vmo_seconds;

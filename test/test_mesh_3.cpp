@@ -495,6 +495,94 @@ static void test_c3t3_with_features(const std::string& file)
               f.min_angle_all, f.max_angle_all, s.min_angle_all, s.max_angle_all);
 }
 
+// With remove_outside_cells, the triangulation keeps only what covers the
+// domain: all of it goes for fandisk (a ball), and the result is a valid
+// triangulation data structure with every finite cell positive; features are
+// kept as before, and boundary vertices are no longer held back by flat
+// outside cells or the hull's convexity. The elephant's boundary has genus 3:
+// peeling keeps the outside cells of its tunnels, and the result is valid too.
+template <class Complex>
+static bool covers_domain_only(const Complex& c3t3, std::size_t cells_in_complex, std::size_t vertices,
+                               std::size_t outside_left)
+{
+  const auto& tr = c3t3.triangulation();
+  bool facets_bound_cells = true;
+  for(auto f = c3t3.facets_in_complex_begin(); f != c3t3.facets_in_complex_end(); ++f)
+    facets_bound_cells = facets_bound_cells && (c3t3.is_in_complex(f->first) || c3t3.is_in_complex(f->first->neighbor(f->second)));
+  bool hull_on_region = true; // each infinite cell lies on a cell left
+  std::vector<typename std::decay_t<decltype(tr)>::Cell_handle> infinite_cells;
+  tr.incident_cells(tr.infinite_vertex(), std::back_inserter(infinite_cells));
+  for(auto c : infinite_cells) hull_on_region = hull_on_region && !tr.is_infinite(c->neighbor(c->index(tr.infinite_vertex())));
+  return tr.tds().is_valid() && facets_bound_cells && hull_on_region && infinite_cells.size() == tr.number_of_cells() - tr.number_of_finite_cells() &&
+         c3t3.number_of_cells_in_complex() == cells_in_complex && tr.number_of_vertices() == vertices &&
+         tr.number_of_finite_cells() == cells_in_complex + outside_left;
+}
+
+static void test_removing_outside_cells(const std::string& folder)
+{
+  vmo_tools::Surface surface;
+  if(!read_surface_or_fail(folder + "fandisk.off", surface)) return;
+  const double diagonal = vmo_tools::bounding_box_diagonal(surface), size = diagonal / 30;
+  vmo_tools::Feature_c3t3 kept, removed;
+  vmo_tools::make_raw_mesh_3_with_features(surface, size, kept);
+  vmo_tools::make_raw_mesh_3_with_features(surface, size, removed);
+  auto& tr = removed.triangulation();
+  const std::size_t cells = removed.number_of_cells_in_complex(), vertices = tr.number_of_vertices();
+  CHECK(tr.number_of_finite_cells() > cells);
+  std::map<vmo_tools::Feature_c3t3::Vertex_handle, Point> start;
+  for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v) start[v] = tr.point(v).point();
+  std::vector<K::Triangle_3> facets;
+  for(auto f = removed.facets_in_complex_begin(); f != removed.facets_in_complex_end(); ++f) facets.push_back(tr.triangle(*f));
+  CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_triangle_primitive<K, std::vector<K::Triangle_3>::const_iterator>>> facet_tree(
+    facets.begin(), facets.end());
+
+  const std::size_t left = VMO::remove_cells_outside_complex(removed);
+  CHECK_MSG(left == 0, "%zu outside cells left on a ball", left);
+  CHECK(covers_domain_only(removed, cells, vertices, left));
+  CHECK(VMO::remove_cells_outside_complex(removed) == 0); // nothing more to do
+
+  const auto options = VMO::parameters::fixed_boundary(false).number_of_iterations(10);
+  CGAL::variational_optimize_mesh_3(kept, options);
+  CGAL::variational_optimize_mesh_3(removed, VMO::parameters::remove_outside_cells(true, options));
+  const Cell_record k = inspect(kept), r = inspect(removed);
+  CHECK(r.invalid_finite_cells == 0 && k.invalid_finite_cells == 0);
+  CHECK(covers_domain_only(removed, cells, vertices, 0));
+  bool corners_kept = true;
+  double off_surface = 0;
+  for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v)
+  {
+    const Point p = tr.point(v).point();
+    if(removed.in_dimension(v) == 0 && p != start[v]) corners_kept = false;
+    if(removed.in_dimension(v) == 2) off_surface = (std::max)(off_surface, std::sqrt(facet_tree.squared_distance(p)));
+  }
+  CHECK(corners_kept);
+  CHECK_MSG(off_surface <= 1e-6 * diagonal, "a surface vertex is %.3g off the input surface", off_surface);
+  CHECK_MSG(r.min_angle_all > k.min_angle_all, "min dihedral: outside cells kept %.2f, removed %.2f", k.min_angle_all,
+            r.min_angle_all);
+  std::printf("remove_outside_cells (fandisk with features): min / max dihedral kept %.2f / %.2f, removed %.2f / %.2f\n",
+              k.min_angle_all, k.max_angle_all, r.min_angle_all, r.max_angle_all);
+
+  vmo_tools::Surface elephant;
+  if(!read_surface_or_fail(folder + "elephant.off", elephant)) return;
+  C3T3 handles;
+  vmo_tools::make_raw_mesh_3(elephant, vmo_tools::bounding_box_diagonal(elephant) / 30, handles);
+  const std::size_t elephant_cells = handles.number_of_cells_in_complex();
+  const std::size_t elephant_vertices = handles.triangulation().number_of_vertices();
+  const std::size_t outside = handles.triangulation().number_of_finite_cells() - elephant_cells;
+  const std::size_t elephant_left = VMO::remove_cells_outside_complex(handles);
+  CHECK_MSG(elephant_left > 0 && elephant_left < outside / 2, "%zu of %zu outside cells left", elephant_left, outside);
+  CHECK(covers_domain_only(handles, elephant_cells, elephant_vertices, elephant_left));
+  const Cell_record before = inspect(handles);
+  CGAL::variational_optimize_mesh_3(handles, VMO::parameters::remove_outside_cells(true, options));
+  const Cell_record after = inspect(handles);
+  CHECK(after.invalid_finite_cells == 0);
+  CHECK(covers_domain_only(handles, elephant_cells, elephant_vertices, elephant_left));
+  CHECK(after.min_angle_all > before.min_angle_all && after.max_angle_all < before.max_angle_all);
+  std::printf("remove_outside_cells (elephant, genus 3): %zu of %zu outside cells left; min / max dihedral %.2f / %.2f -> "
+              "%.2f / %.2f\n", elephant_left, outside, before.min_angle_all, before.max_angle_all, after.min_angle_all,
+              after.max_angle_all);
+}
+
 // Fandisk meshed as a smooth domain (no protected features): Mesh_3's
 // facets cut its sharp edges, and vertices there have normals spread like a
 // cone tip but no feature edge. They slide (they used to stay), and the
@@ -611,5 +699,6 @@ int main(int argc, char** argv)
   const std::string folder = slash == std::string::npos ? std::string() : file.substr(0, slash + 1);
   test_c3t3_with_features(folder + "fandisk.off");
   test_sharp_object_meshed_smooth(folder + "fandisk.off");
+  test_removing_outside_cells(folder);
   return vmo_test::finish();
 }

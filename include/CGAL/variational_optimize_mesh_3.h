@@ -8,6 +8,7 @@
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedral_boundary.h>
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedron_element.h>
 #include <CGAL/Variational_mesh_optimization/parameters.h>
+#include <CGAL/Variational_mesh_optimization/remove_cells_outside_complex.h>
 #include <CGAL/Handle_hash_function.h>
 #include <CGAL/number_utils.h>
 #include <CGAL/Mesh_optimization_return_code.h>
@@ -26,8 +27,9 @@ namespace CGAL {
 
 /// Improves the shape (and, with `mu < 1`, the size) of the tetrahedra of
 /// `c3t3` by the variational method of Jiao, Wang & Zha, moving vertices only:
-/// the triangulation keeps its combinatorics, and every finite cell of the
-/// triangulation (in the complex or not) stays positively oriented.
+/// the triangulation keeps its combinatorics (but see `remove_outside_cells`),
+/// and every finite cell of the triangulation (in the complex or not) stays
+/// positively oriented.
 ///
 /// The elements are the cells in the complex. Vertices of dimension 3 (inside
 /// a subdomain) move. With `fixed_boundary(false)`, vertices of dimension 2
@@ -38,7 +40,10 @@ namespace CGAL {
 /// stay, and so do vertices the normal-tensor test of
 /// internal/boundary_geometry.h finds at a sharp point (`feature_angle`,
 /// default 60 degrees). Vertices on the convex hull of the triangulation move
-/// only as far as the hull stays convex (so the infinite cells stay valid);
+/// only as far as the hull stays convex (so the infinite cells stay valid),
+/// unless `remove_outside_cells(true)`: the triangulation is then first cut
+/// down to the domain (Variational_mesh_optimization/remove_cells_outside_complex.h),
+/// and neither the outside cells nor the hull hold boundary vertices back;
 /// vertices with `get(vertex_is_constrained_map, v)` true always stay.
 ///
 /// Moving vertices breaks the Delaunay (regular) property of the
@@ -63,6 +68,12 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
 
   const VMO::internal::Kernel_options options = VMO::internal::kernel_options_from(np);
   Tr& tr = c3t3.triangulation();
+  using parameters::choose_parameter;
+  using parameters::get_parameter;
+  // Once the triangulation covers the domain only, its hull need not stay convex.
+  const bool hull_is_boundary =
+    choose_parameter(get_parameter(np, VMO::internal_np::remove_outside_cells), false) && tr.dimension() == 3;
+  if(hull_is_boundary) VMO::remove_cells_outside_complex(c3t3);
 
   std::unordered_map<Vertex_handle, std::uint32_t, Handle_hash_function> index;
   std::vector<Vertex_handle> handles;
@@ -100,7 +111,7 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
   // element is flat and only has to stay not negative (the kernel's rule for
   // elements without energy that start flat).
   std::vector<Vertex_handle> stuck_on_hull;
-  if(tr.dimension() == 3)
+  if(tr.dimension() == 3 && !hull_is_boundary)
   {
     std::vector<typename Tr::Facet> hull_facets; // as the facet of the finite cell
     std::unordered_map<Vertex_handle, std::vector<Vertex_handle>, Handle_hash_function> hull_neighbours;
@@ -143,8 +154,6 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     }
   }
 
-  using parameters::choose_parameter;
-  using parameters::get_parameter;
   auto constrained = choose_parameter(get_parameter(np, internal_np::vertex_is_constrained),
                                       Constant_property_map<Vertex_handle, bool>(false));
   const bool fixed = choose_parameter(get_parameter(np, VMO::internal_np::fixed_boundary), true);

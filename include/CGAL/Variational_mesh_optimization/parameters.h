@@ -43,6 +43,7 @@ enum surface_tolerance_t { surface_tolerance };
 enum volume_tolerance_t { volume_tolerance };
 enum triangle_patches_t { triangle_patches };
 enum deviation_tolerance_t { deviation_tolerance };
+enum remove_outside_cells_t { remove_outside_cells };
 } // namespace internal_np
 
 namespace parameters {
@@ -51,7 +52,7 @@ namespace parameters {
   X(iteration_callback) X(direction_rule) X(energy_exponent) X(fixed_boundary) X(feature_angle) X(polish_worst_elements) \
   X(boundary_triangles) X(feature_edges) X(tetrahedron_subdomains) X(sizing_field) \
   X(surface_tolerance) X(volume_tolerance) X(triangle_patches) \
-  X(deviation_tolerance)
+  X(deviation_tolerance) X(remove_outside_cells)
 
 /// A CGAL named-parameter pack that also chains the package's parameters.
 /// It is a `CGAL::Named_function_parameters`, so CGAL's lookup functions and
@@ -126,6 +127,9 @@ struct Package_parameters : CGAL::Named_function_parameters<T, Tag, Base>
 //   area, mostly to those of tetrahedra under 20 or over 160 degrees; each
 //   vertex's moves stop when its share is spent. A large value (1) lifts the
 //   bound in practice.
+// remove_outside_cells (C3T3 only): remove the triangulation's cells outside
+//   the complex first (remove_cells_outside_complex.h), so that they and the
+//   convexity of the hull no longer hold boundary vertices back (default false).
 // Large ranges may be passed as std::cref(range) to avoid a copy.
 CGAL_VMO_PACKAGE_PARAMETERS(CGAL_VMO_FREE_FUNCTION)
 #undef CGAL_VMO_FREE_FUNCTION

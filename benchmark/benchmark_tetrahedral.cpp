@@ -243,6 +243,16 @@ int main(int argc, char** argv)
                                                  .convergence_tolerance(0.0)
                                                  .number_of_iterations(iterations));
         });
+        // Both: caps can open (dents are no longer held back by the hull or
+        // outside cells), the volume still within 0.1%.
+        run("VMO conformal, sliding, surface tolerance 1e-3 diag, outside cells removed", iterations, [&](Complex& c) {
+          CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0)
+                                                 .fixed_boundary(false)
+                                                 .surface_tolerance(tolerance)
+                                                 .remove_outside_cells(true)
+                                                 .convergence_tolerance(0.0)
+                                                 .number_of_iterations(iterations));
+        });
         run("Laplacian, same step control", iterations, [&](Complex& c) {
           CGAL::variational_optimize_mesh_3(c, VMO::parameters::direction_rule(VMO::Direction_rule::LAPLACIAN)
                                                  .worst_element_guard(false)

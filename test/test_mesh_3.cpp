@@ -559,8 +559,28 @@ static void test_removing_outside_cells(const std::string& folder)
   CHECK_MSG(off_surface <= 1e-6 * diagonal, "a surface vertex is %.3g off the input surface", off_surface);
   CHECK_MSG(r.min_angle_all > k.min_angle_all, "min dihedral: outside cells kept %.2f, removed %.2f", k.min_angle_all,
             r.min_angle_all);
-  std::printf("remove_outside_cells (fandisk with features): min / max dihedral kept %.2f / %.2f, removed %.2f / %.2f\n",
-              k.min_angle_all, k.max_angle_all, r.min_angle_all, r.max_angle_all);
+  // With a surface tolerance too, caps can open by denting the boundary,
+  // which the hull's convexity forbade: each surface vertex stays within the
+  // tolerance of the input surface.
+  vmo_tools::Feature_c3t3 tolerant;
+  vmo_tools::make_raw_mesh_3_with_features(surface, size, tolerant);
+  const double tolerance = 1e-3 * diagonal;
+  CGAL::variational_optimize_mesh_3(tolerant, VMO::parameters::remove_outside_cells(
+                                                true, VMO::parameters::surface_tolerance(tolerance, options)));
+  const Cell_record t = inspect(tolerant);
+  CHECK(t.invalid_finite_cells == 0 && covers_domain_only(tolerant, cells, vertices, 0));
+  double off_tolerant = 0;
+  for(auto v = tolerant.triangulation().finite_vertices_begin(); v != tolerant.triangulation().finite_vertices_end(); ++v)
+    if(tolerant.in_dimension(v) == 2)
+      off_tolerant = (std::max)(off_tolerant, std::sqrt(facet_tree.squared_distance(tolerant.triangulation().point(v).point())));
+  CHECK_MSG(off_tolerant <= tolerance * (1 + 1e-9), "a surface vertex is %.3g off, beyond the tolerance %.3g",
+            off_tolerant, tolerance);
+  CHECK_MSG(t.min_angle_all > r.min_angle_all, "min dihedral: on the surface %.2f, within the tolerance %.2f",
+            r.min_angle_all, t.min_angle_all);
+  std::printf("remove_outside_cells (fandisk with features): min / max dihedral kept %.2f / %.2f, removed %.2f / %.2f, "
+              "removed with surface tolerance 1e-3 of the diagonal %.2f / %.2f (%.2g off)\n",
+              k.min_angle_all, k.max_angle_all, r.min_angle_all, r.max_angle_all, t.min_angle_all, t.max_angle_all,
+              off_tolerant / diagonal);
 
   vmo_tools::Surface elephant;
   if(!read_surface_or_fail(folder + "elephant.off", elephant)) return;

@@ -185,7 +185,7 @@ int main(int argc, char** argv)
     // degree threshold would freeze hundreds of vertices, so there is no
     // detection. Like the paper, the volume is not bounded in the main rows
     // (vertices stay on the input surface; its chords cut curved parts, which
-    // the "volume change" column shows); the last row keeps it within 0.1%.
+    // the "volume change" column shows); the last two rows keep it within 0.1%.
     const double feature_angle = model == "cube" ? 60.0 : 180.0;
     auto common = [&](double mu, bool fixed, double volume_tolerance) {
       return VMO::parameters::mu(mu)
@@ -206,6 +206,7 @@ int main(int argc, char** argv)
     const Result conformal = run(optimize(1.0, false, 1.0));
     const Result isometric = run(optimize(0.5, false, 1.0));
     const Result bounded = run(optimize(1.0, false, 1e-3));
+    const Result bounded_isometric = run(optimize(0.5, false, 1e-3));
 
     auto line = [&](const char* method, const Result& r, const double* paper_start, const double* paper_end) {
       char buf[640], change[64] = "", paper_change[64] = "", moved[64] = "-", volume[64] = "-";
@@ -230,6 +231,7 @@ int main(int argc, char** argv)
     line("conformal with surface", conformal, p->original, p->conformal);
     line("isometric with surface", isometric, p->original, p->isometric);
     line("conformal with surface, volume within 0.1%", bounded, p->original, p->conformal);
+    line("isometric with surface, volume within 0.1%", bounded_isometric, p->original, p->isometric);
 
     // The target: each sliding row improves min and max at least as much as the paper's.
     auto meets = [&](const Result& r, const double* paper_end) {
@@ -238,10 +240,14 @@ int main(int argc, char** argv)
              r.q.inverted_or_flat == 0;
     };
     const bool ok_c = meets(conformal, p->conformal), ok_i = meets(isometric, p->isometric);
-    verdicts.push_back(name + ": conformal " + (ok_c ? "meets" : "misses") + " the paper's change, isometric " +
-                       (ok_i ? "meets" : "misses") + " it");
+    const bool ok_bc = meets(bounded, p->conformal), ok_bi = meets(bounded_isometric, p->isometric);
+    auto word = [](bool ok) { return ok ? "meets" : "misses"; };
+    verdicts.push_back(name + ": conformal " + word(ok_c) + " the paper's change, isometric " + word(ok_i) +
+                       " it; with the volume within 0.1%, conformal " + word(ok_bc) + " it, isometric " + word(ok_bi) +
+                       " it");
     if(fixed.q.inverted_or_flat || conformal.q.inverted_or_flat || isometric.q.inverted_or_flat ||
-       bounded.q.inverted_or_flat || bounded.volume_change >= 1e-3)
+       bounded.q.inverted_or_flat || bounded.volume_change >= 1e-3 || bounded_isometric.q.inverted_or_flat ||
+       bounded_isometric.volume_change >= 1e-3)
       ++failures;
     if(smoke && !(conformal.q.min_dihedral_angle > original.q.min_dihedral_angle)) ++failures;
   }

@@ -929,6 +929,54 @@ static void test_volume_budget_shared_again()
 // that spends 0.6 of the allowance is taken after a later one that spends
 // almost nothing was projected; asked to go as far again, the apex then has
 // only 0.15 of the allowance left, and the volume stays within it.
+// The volume budget goes first to the worst few tetrahedra, then to the other
+// bad ones: four separate tetrahedra, each one flatter than the last, and a
+// vertex shared by two takes the larger weight.
+static void test_volume_budget_weights()
+{
+  std::vector<Vec3> points;
+  std::vector<std::array<std::uint32_t, 4>> tets;
+  // Apex height h over a right triangle: the lower, the smaller the angles.
+  const double heights[4] = {0.9, 0.1, 0.05, 0.035};
+  for(int t = 0; t < 4; ++t)
+  {
+    const double x = 3.0 * t;
+    const std::uint32_t b = std::uint32_t(points.size());
+    points.push_back({x, 0, 0});
+    points.push_back({x + 1, 0, 0});
+    points.push_back({x, 1, 0});
+    points.push_back({x + 0.3, 0.3, heights[t]});
+    tets.push_back({b, b + 1, b + 2, b + 3});
+  }
+  double min_angle[4];
+  for(int t = 0; t < 4; ++t)
+  {
+    const std::vector<std::array<std::uint32_t, 4>> one(1, tets[t]);
+    std::vector<std::array<double, 3>> p;
+    for(const Vec3& q : points) p.push_back({q[0], q[1], q[2]});
+    min_angle[t] = VMO::tetrahedral_mesh_quality(p, one).min_dihedral_angle;
+  }
+  // The set-up: good, bad, within 5 degrees of the worst, the worst.
+  CHECK_MSG(min_angle[0] > 20 && min_angle[1] < 20 && min_angle[1] > min_angle[3] + 5 &&
+              min_angle[2] < min_angle[3] + 5 && min_angle[2] > min_angle[3],
+            "min angles %g %g %g %g", min_angle[0], min_angle[1], min_angle[2], min_angle[3]);
+  std::vector<float> w = volume_budget_weights(points, tets, tets.size());
+  const float expected[4] = {0.01f, 0.2f, 1.0f, 1.0f};
+  for(int t = 0; t < 4; ++t)
+    for(int k = 0; k < 4; ++k) CHECK_MSG(w[tets[t][k]] == expected[t], "tet %d vertex %d: weight %g", t, k, w[tets[t][k]]);
+  // A regular tetrahedron on a corner of the worst one: that corner keeps 1.
+  const std::uint32_t n = std::uint32_t(points.size());
+  points.push_back({9, -1, -1});
+  points.push_back({8, 0, -1});
+  points.push_back({8, -1, 0});
+  tets.push_back({tets[3][0], n, n + 1, n + 2});
+  w = volume_budget_weights(points, tets, tets.size());
+  CHECK(w[tets[3][0]] == 1.0f && w[n] == 0.01f && w[n + 1] == 0.01f && w[n + 2] == 0.01f);
+  // Only the first `count` tetrahedra count (the others are not optimized).
+  w = volume_budget_weights(points, tets, 2);
+  CHECK(w[tets[1][0]] == 1.0f && w[tets[3][0]] == 0.01f);
+}
+
 static void test_volume_budget_commits_the_move_taken()
 {
   std::vector<Vec3> points;
@@ -1578,6 +1626,7 @@ int main()
   test_boundary_classes_on_a_cone();
   test_corner_of_a_detected_crease();
   test_volume_budget_shared_again();
+  test_volume_budget_weights();
   test_volume_budget_commits_the_move_taken();
   test_volume_budget_concurrent_cross_terms();
   test_interface_between_subdomains();

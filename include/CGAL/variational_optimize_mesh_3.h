@@ -247,8 +247,7 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     for(std::size_t i = 0; i < handles.size(); ++i)
       if(c3t3.in_dimension(handles[i]) == 0) boundary.corner[mesh.position_of[i]] = 1;
     // Spend the volume budget where it buys quality.
-    boundary.budget_weight = VMO::internal::vertices_of_bad_tetrahedra(mesh.points, mesh.elements,
-                                                                       mesh.number_of_energy_elements, 20, 160, 0.05f);
+    boundary.budget_weight = VMO::internal::volume_budget_weights(mesh.points, mesh.elements, mesh.number_of_energy_elements);
     geometry = std::make_unique<VMO::internal::Boundary_geometry>(mesh.points, boundary, mesh.motion);
     sliding.frames = geometry->frames();
     sliding.on_geometry = geometry->on_geometry();
@@ -257,10 +256,9 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     sliding.project = [g](std::uint32_t v, const Vec3& p, Vec3& frame) { return g->project(v, p, frame); };
     sliding.accept = [g](std::uint32_t v, const Vec3& y) { g->accept(v, y); };
     // Each iteration, the budget left goes to the vertices of the elements
-    // that are still bad.
+    // that are still bad, most to those of the worst.
     sliding.before_iteration = [g, &mesh] {
-      g->share_budget(VMO::internal::vertices_of_bad_tetrahedra(mesh.points, mesh.elements,
-                                                                mesh.number_of_energy_elements, 20, 160, 0.05f));
+      g->share_budget(VMO::internal::volume_budget_weights(mesh.points, mesh.elements, mesh.number_of_energy_elements));
     };
     sliding.concurrent_step_fits = [g](const std::vector<Vec3>& moves) { return g->concurrent_step_fits(moves); };
   }

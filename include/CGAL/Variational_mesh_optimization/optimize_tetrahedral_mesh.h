@@ -235,7 +235,7 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
       for(std::uint32_t& v : f) v = mesh.position_of[v];
     // Spend the volume budget where it buys quality.
     boundary.budget_weight =
-      internal::vertices_of_bad_tetrahedra(mesh.points, mesh.elements, mesh.elements.size(), 20, 160, 0.05f);
+      internal::volume_budget_weights(mesh.points, mesh.elements, mesh.number_of_energy_elements);
     geometry = std::make_unique<internal::Boundary_geometry>(mesh.points, boundary, mesh.motion);
     sliding.frames = geometry->frames();
     sliding.on_geometry = geometry->on_geometry();
@@ -244,10 +244,9 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
     sliding.project = [g](std::uint32_t v, const Vec3& p, Vec3& frame) { return g->project(v, p, frame); };
     sliding.accept = [g](std::uint32_t v, const Vec3& y) { g->accept(v, y); };
     // Each iteration, the budget left goes to the vertices of the elements
-    // that are still bad.
+    // that are still bad, most to those of the worst.
     sliding.before_iteration = [g, &mesh] {
-      g->share_budget(internal::vertices_of_bad_tetrahedra(mesh.points, mesh.elements, mesh.number_of_energy_elements, 20,
-                                                           160, 0.05f));
+      g->share_budget(internal::volume_budget_weights(mesh.points, mesh.elements, mesh.number_of_energy_elements));
     };
     sliding.concurrent_step_fits = [g](const std::vector<Vec3>& moves) { return g->concurrent_step_fits(moves); };
   }

@@ -312,21 +312,39 @@ std::vector<std::uint32_t> cap_elements(const Elements& tets, std::size_t count,
   return caps;
 }
 
-/// 1 for the vertices of tetrahedra with a dihedral angle below `low` or
-/// above `high` degrees, `other` for the rest: where the volume budget of the
-/// boundary is best spent.
+/// Where the volume budget of a sliding boundary is best spent: weight 1 for
+/// the vertices of the tetrahedra within 5 degrees of the mesh's smallest or
+/// largest dihedral angle, 0.2 for those of other tetrahedra with an angle
+/// below 20 or above 160 degrees, 0.01 for the rest. (With 1 for every bad
+/// tetrahedron and 0.05 for the rest, the many bad ones of the first
+/// iterations spent the budget and the worst few, which set the mesh's
+/// extremes, had little left; doc/design.md, benchmark/RESULTS.md.)
 template <class Elements>
-std::vector<float> vertices_of_bad_tetrahedra(const std::vector<Vec3>& points, const Elements& tets,
-                                              std::size_t count, double low, double high, float other)
+std::vector<float> volume_budget_weights(const std::vector<Vec3>& points, const Elements& tets, std::size_t count)
 {
-  const double pi = 3.14159265358979323846;
-  const double cos_low = std::cos(low * pi / 180), cos_high = std::cos(high * pi / 180);
-  std::vector<float> weight(points.size(), other);
+  const double pi = 3.14159265358979323846, near_worst = 5, low = 20, high = 160;
+  const float worst_weight = 1.0f, bad_weight = 0.2f, other_weight = 0.01f;
+  std::vector<double> cos_min(count), cos_max(count);
+  double worst_cos_min = -1, worst_cos_max = 1;
   for(std::size_t t = 0; t < count; ++t)
   {
     const Vec3 p[4] = {points[tets[t][0]], points[tets[t][1]], points[tets[t][2]], points[tets[t][3]]};
-    if(Tetrahedron_element::violates_angle_bounds(p, cos_low, cos_high))
-      for(int k = 0; k < 4; ++k) weight[tets[t][k]] = 1.0f;
+    Tetrahedron_element::angle_cosine_extremes(p, cos_min[t], cos_max[t]);
+    worst_cos_min = (std::max)(worst_cos_min, cos_min[t]);
+    worst_cos_max = (std::min)(worst_cos_max, cos_max[t]);
+  }
+  const auto degrees = [pi](double c) { return std::acos((std::max)(-1.0, (std::min)(1.0, c))) * 180 / pi; };
+  const auto cosine = [pi](double a) { return std::cos(a * pi / 180); };
+  const double near_min = cosine(degrees(worst_cos_min) + near_worst);
+  const double near_max = cosine(degrees(worst_cos_max) - near_worst);
+  const double bad_min = cosine(low), bad_max = cosine(high);
+  std::vector<float> weight(points.size(), other_weight);
+  for(std::size_t t = 0; t < count; ++t)
+  {
+    float w = other_weight;
+    if(cos_min[t] >= near_min || cos_max[t] <= near_max) w = worst_weight;
+    else if(cos_min[t] > bad_min || cos_max[t] < bad_max) w = bad_weight;
+    for(int k = 0; k < 4; ++k) weight[tets[t][k]] = (std::max)(weight[tets[t][k]], w);
   }
   return weight;
 }

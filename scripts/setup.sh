@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 packages=(g++ cmake make python3 libcgal-dev libcgal-demo libeigen3-dev libtbb-dev libtet1.5-dev tetgen
-          libgmp-dev libmpfr-dev libboost-dev)
+          libgmp-dev libmpfr-dev libboost-dev time)
 missing=()
 for p in "${packages[@]}"; do
   dpkg -s "$p" > /dev/null 2>&1 || missing+=("$p")

@@ -9,3 +9,4 @@ ctest --output-on-failure -j 2
 ./benchmark/benchmark_tetrahedral --smoke
 ./benchmark/benchmark_table1 --smoke
 ./benchmark/benchmark_surface --smoke
+bash ../benchmark/large_file.sh ./vmo "" 0.05

@@ -92,6 +92,22 @@ assert r["max_distance_to_input_boundary_relative"] <= 1e-6
 assert r["max_relative_volume_change"] < 1e-3
 assert r["vertices"] == {"free": 1, "surface": 6, "curve": 12, "fixed": 8}, r["vertices"]
 PY
+# The same mesh spelled otherwise (CRLF line ends, comments after numbers,
+# '+' signs, keywords in lower case, two records on a line, no final line
+# end) is read as the same mesh: the output is the same file.
+python3 - <<'PY'
+import re
+text = open("cube.mesh").read()
+text = text.replace("Vertices\n", "vertices # the points\n").replace("Tetrahedra\n", "TETRAHEDRA\n")
+lines = text.split("\n")
+lines = [re.sub(r"^(\d+) ", r"+\1 ", l) if i % 3 == 0 else l for i, l in enumerate(lines)]
+lines[-4] = lines[-4] + " " + lines[-3]; del lines[-3]   # the last tetrahedron beside the one before
+text = "\r\n".join(l + ("  # note" if i % 5 == 4 else "") for i, l in enumerate(lines)).rstrip("\r\n")
+open("spelled.mesh", "w", newline="").write(text)
+PY
+"$vmo" optimize cube.mesh -o plain-out.mesh --iterations 3 > /dev/null 2>&1
+if "$vmo" optimize spelled.mesh -o spelled-out.mesh --iterations 3 > /dev/null 2> err.txt && cmp -s plain-out.mesh spelled-out.mesh; then ok
+else bad "a differently spelled copy of the mesh gave another result: $(cat err.txt)"; fi
 # --fixed-boundary: only the centre moves.
 "$vmo" optimize cube.mesh -o fixed.mesh --fixed-boundary > /dev/null 2>&1
 python3 - <<'PY' && ok || bad "--fixed-boundary moved a boundary vertex"
@@ -139,6 +155,8 @@ if "$vmo" quality out.mesh > q.txt 2> err.txt && grep -q "min dihedral angle" q.
 expect_fail "missing file" 1 "nothing.mesh: cannot open" "$vmo" optimize nothing.mesh -o o.mesh
 sed '7s/.*/1 0 abc 0/' cube.mesh > malformed.mesh
 expect_fail "malformed number" 1 "malformed.mesh:7: expected a number" "$vmo" optimize malformed.mesh -o o.mesh
+sed '7s/.*/1 0 +-1 0/' cube.mesh > signs.mesh
+expect_fail "two signs" 1 "signs.mesh:7: expected a number" "$vmo" optimize signs.mesh -o o.mesh
 head -n 20 cube.mesh > truncated.mesh
 expect_fail "truncated file" 1 "truncated.mesh:20: unexpected end of file" "$vmo" optimize truncated.mesh -o o.mesh
 line=$(grep -n "^Tetrahedra" cube.mesh | cut -d: -f1)

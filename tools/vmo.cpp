@@ -263,26 +263,7 @@ std::size_t count_caps(const std::vector<std::array<int, 4>>& tets)
   std::vector<std::array<std::uint32_t, 4>> t(tets.size());
   for(std::size_t i = 0; i < tets.size(); ++i)
     for(int k = 0; k < 4; ++k) t[i][k] = std::uint32_t(tets[i][k]);
-  const auto faces = VMO::internal::boundary_faces(t);
-  std::vector<std::array<std::uint32_t, 3>> sorted(faces);
-  for(auto& f : sorted) std::sort(f.begin(), f.end());
-  std::sort(sorted.begin(), sorted.end());
-  std::size_t caps = 0;
-  for(const auto& c : t)
-  {
-    int on_boundary = 0;
-    for(int k = 0; k < 4; ++k)
-    {
-      std::array<std::uint32_t, 3> f;
-      int m = 0;
-      for(int j = 0; j < 4; ++j)
-        if(j != k) f[m++] = c[j];
-      std::sort(f.begin(), f.end());
-      on_boundary += std::binary_search(sorted.begin(), sorted.end(), f);
-    }
-    caps += on_boundary >= 2;
-  }
-  return caps;
+  return VMO::internal::cap_elements(t, t.size(), VMO::internal::boundary_faces(t)).size();
 }
 
 // Runs the optimizer on an oriented mesh in place; reports quality on all

@@ -4,6 +4,7 @@
 #ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_TETRAHEDRAL_MESH_QUALITY_H
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_TETRAHEDRAL_MESH_QUALITY_H
 
+#include <CGAL/Variational_mesh_optimization/internal/parallel.h>
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedron_element.h>
 
 #include <algorithm>
@@ -91,45 +92,66 @@ struct Tetrahedral_mesh_quality
 };
 
 /// Quality of the tetrahedra `tets` (indices into `points`) for which
-/// `include(t)` holds (all by default).
+/// `include(t)` holds (all by default). Computed in parallel with a fixed
+/// partition, so the means do not depend on the number of threads.
 template <class PointRange, class TetRange, class Filter>
 Tetrahedral_mesh_quality tetrahedral_mesh_quality(const PointRange& points, const TetRange& tets, const Filter& include)
 {
-  Tetrahedral_mesh_quality q;
-  double min_volume = std::numeric_limits<double>::infinity(), max_volume = 0;
-  double sum_rr = 0, sum_imr = 0;
-  std::size_t finite_imr = 0;
-  for(std::size_t t = 0; t < tets.size(); ++t)
+  struct Partial
   {
-    if(!include(t)) continue;
+    Tetrahedral_mesh_quality q;
+    double min_volume = std::numeric_limits<double>::infinity(), max_volume = 0;
+    double sum_rr = 0, sum_imr = 0;
+    std::size_t finite_imr = 0;
+  };
+  const auto measure = [&](std::size_t t) {
+    Partial r;
+    if(!include(t)) return r;
+    Tetrahedral_mesh_quality& q = r.q;
     const auto& c = tets[t];
     const Point_array p[4] = {Point_array{points[c[0]][0], points[c[0]][1], points[c[0]][2]},
                               Point_array{points[c[1]][0], points[c[1]][1], points[c[1]][2]},
                               Point_array{points[c[2]][0], points[c[2]][1], points[c[2]][2]},
                               Point_array{points[c[3]][0], points[c[3]][1], points[c[3]][2]}};
-    ++q.number_of_tetrahedra;
-    if(!internal::Tetrahedron_element::is_positive_exact(p)) ++q.inverted_or_flat;
+    q.number_of_tetrahedra = 1;
+    if(!internal::Tetrahedron_element::is_positive_exact(p)) q.inverted_or_flat = 1;
     const std::array<double, 6> a = dihedral_angles(p[0], p[1], p[2], p[3]);
-    const double lo = *std::min_element(a.begin(), a.end()), hi = *std::max_element(a.begin(), a.end());
-    q.min_dihedral_angle = (std::min)(q.min_dihedral_angle, lo);
-    q.max_dihedral_angle = (std::max)(q.max_dihedral_angle, hi);
+    q.min_dihedral_angle = *std::min_element(a.begin(), a.end());
+    q.max_dihedral_angle = *std::max_element(a.begin(), a.end());
     for(double angle : a) ++q.dihedral_histogram[(std::min)(17, int(angle / 10))];
-    if(lo < 10) ++q.tetrahedra_with_min_angle_below_10;
-    if(hi > 170) ++q.tetrahedra_with_max_angle_above_170;
-    const double rr = radius_ratio(p[0], p[1], p[2], p[3]);
-    q.min_radius_ratio = (std::min)(q.min_radius_ratio, rr);
-    sum_rr += rr;
+    q.tetrahedra_with_min_angle_below_10 = q.min_dihedral_angle < 10;
+    q.tetrahedra_with_max_angle_above_170 = q.max_dihedral_angle > 170;
+    q.min_radius_ratio = r.sum_rr = radius_ratio(p[0], p[1], p[2], p[3]);
     const double imr = inverse_mean_ratio(p[0], p[1], p[2], p[3]);
-    q.max_inverse_mean_ratio = (std::max)(q.max_inverse_mean_ratio, imr);
-    if(std::isfinite(imr)) { sum_imr += imr; ++finite_imr; }
-    const double volume = std::abs(internal::Tetrahedron_element::signed_measure(p)) / 6;
-    min_volume = (std::min)(min_volume, volume);
-    max_volume = (std::max)(max_volume, volume);
-  }
+    q.max_inverse_mean_ratio = (std::max)(1.0, imr);
+    if(std::isfinite(imr)) { r.sum_imr = imr; r.finite_imr = 1; }
+    r.min_volume = r.max_volume = std::abs(internal::Tetrahedron_element::signed_measure(p)) / 6;
+    return r;
+  };
+  const auto join = [](Partial a, const Partial& b) {
+    Tetrahedral_mesh_quality& q = a.q;
+    q.number_of_tetrahedra += b.q.number_of_tetrahedra;
+    q.inverted_or_flat += b.q.inverted_or_flat;
+    q.min_dihedral_angle = (std::min)(q.min_dihedral_angle, b.q.min_dihedral_angle);
+    q.max_dihedral_angle = (std::max)(q.max_dihedral_angle, b.q.max_dihedral_angle);
+    for(std::size_t i = 0; i < q.dihedral_histogram.size(); ++i) q.dihedral_histogram[i] += b.q.dihedral_histogram[i];
+    q.tetrahedra_with_min_angle_below_10 += b.q.tetrahedra_with_min_angle_below_10;
+    q.tetrahedra_with_max_angle_above_170 += b.q.tetrahedra_with_max_angle_above_170;
+    q.min_radius_ratio = (std::min)(q.min_radius_ratio, b.q.min_radius_ratio);
+    q.max_inverse_mean_ratio = (std::max)(q.max_inverse_mean_ratio, b.q.max_inverse_mean_ratio);
+    a.sum_rr += b.sum_rr;
+    a.sum_imr += b.sum_imr;
+    a.finite_imr += b.finite_imr;
+    a.min_volume = (std::min)(a.min_volume, b.min_volume);
+    a.max_volume = (std::max)(a.max_volume, b.max_volume);
+    return a;
+  };
+  const Partial all = internal::parallel_reduce_index(std::size_t(tets.size()), Partial(), measure, join);
+  Tetrahedral_mesh_quality q = all.q;
   if(q.number_of_tetrahedra == 0) return q;
-  q.mean_radius_ratio = sum_rr / q.number_of_tetrahedra;
-  q.mean_inverse_mean_ratio = finite_imr ? sum_imr / finite_imr : std::numeric_limits<double>::infinity();
-  q.volume_ratio = min_volume > 0 ? max_volume / min_volume : std::numeric_limits<double>::infinity();
+  q.mean_radius_ratio = all.sum_rr / q.number_of_tetrahedra;
+  q.mean_inverse_mean_ratio = all.finite_imr ? all.sum_imr / all.finite_imr : std::numeric_limits<double>::infinity();
+  q.volume_ratio = all.min_volume > 0 ? all.max_volume / all.min_volume : std::numeric_limits<double>::infinity();
   return q;
 }
 

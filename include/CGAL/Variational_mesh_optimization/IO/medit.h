@@ -7,7 +7,9 @@
 #ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_IO_MEDIT_H
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_IO_MEDIT_H
 
+#include <algorithm>
 #include <array>
+#include <charconv>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -15,9 +17,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
-#include <sstream>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <sys/stat.h>
@@ -58,88 +60,106 @@ struct Medit_mesh
 
 namespace internal_medit {
 
+// A token is a view into the file's text, which the reader holds whole: a
+// token list would cost tens of bytes per number (a 4M-tetrahedron file took
+// 1.4 GB and 8 s to read that way).
 struct Token
 {
-  std::string text;
+  std::string_view text;
   int line;
 };
 
-inline std::vector<Token> tokenize(std::istream& in)
+inline bool is_keyword(std::string_view t) { return !t.empty() && std::isalpha(static_cast<unsigned char>(t[0])); }
+
+inline std::string lower(std::string_view s)
 {
-  std::vector<Token> tokens;
-  std::string line;
-  int number = 0;
-  while(std::getline(in, line))
+  std::string l(s);
+  for(char& c : l) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return l;
+}
+
+// strtod and strtoll accept a leading '+', from_chars does not.
+inline std::string_view without_plus(std::string_view t)
+{
+  if(t.size() > 1 && t[0] == '+' && t[1] != '+' && t[1] != '-') t.remove_prefix(1);
+  return t;
+}
+
+// Where a number is read, for messages; spelled out only when one is needed.
+struct Context
+{
+  const char* section = nullptr; // "Tetrahedra", ...; null for a plain `what`
+  std::size_t record = 0, count = 0;
+  const char* what = "";
+  std::string str() const
   {
-    ++number;
-    const std::size_t hash = line.find('#');
-    if(hash != std::string::npos) line.resize(hash);
-    std::istringstream ls(line);
-    std::string t;
-    while(ls >> t) tokens.push_back({t, number});
+    if(!section) return what;
+    return std::string("in ") + section + " record " + std::to_string(record) + " of " + std::to_string(count);
   }
-  return tokens;
-}
-
-inline bool is_keyword(const std::string& t) { return !t.empty() && std::isalpha(static_cast<unsigned char>(t[0])); }
-
-inline std::string lower(std::string s)
-{
-  for(char& c : s) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
+};
 
 class Reader
 {
 public:
-  Reader(const std::string& file, std::vector<Token> tokens) : file_(file), t_(std::move(tokens)) {}
+  Reader(const std::string& file, std::string text) : file_(file), text_(std::move(text)) { advance(); }
 
   [[noreturn]] void fail(int line, const std::string& what) const
   {
     throw File_error(file_ + ":" + std::to_string(line) + ": " + what);
   }
-  bool done() const { return i_ >= t_.size(); }
-  const Token& peek() const { return t_[i_]; }
-  int last_line() const { return t_.empty() ? 1 : t_.back().line; }
+  bool done() const { return next_.text.empty(); }
+  const Token& peek() const { return next_; }
+  // The line of the last token read, or of the file's last token at its end.
+  int last_line() const { return last_line_; }
 
-  const Token& next(const std::string& context)
+  Token next(const Context& context)
   {
-    if(done()) fail(last_line(), "unexpected end of file " + context);
-    return t_[i_++];
+    if(done()) fail(last_line(), "unexpected end of file " + context.str());
+    const Token t = next_;
+    last_line_ = t.line;
+    advance();
+    return t;
   }
-  long long integer(const std::string& context)
+  long long integer(const Context& context)
   {
-    const Token& tk = next(context);
-    char* end = nullptr;
-    errno = 0;
-    const long long v = std::strtoll(tk.text.c_str(), &end, 10);
-    if(*end != '\0' || errno == ERANGE || tk.text.empty())
-      fail(tk.line, "expected an integer " + context + ", found '" + tk.text + "'");
+    const Token tk = next(context);
+    const std::string_view digits = without_plus(tk.text);
+    long long v = 0;
+    const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), v);
+    if(error != std::errc() || end != digits.data() + digits.size())
+      fail(tk.line, "expected an integer " + context.str() + ", found '" + std::string(tk.text) + "'");
     return v;
   }
-  double real(const std::string& context, int& line)
+  double real(const Context& context, int& line)
   {
-    const Token& tk = next(context);
+    const Token tk = next(context);
     line = tk.line;
-    char* end = nullptr;
-    const double v = std::strtod(tk.text.c_str(), &end);
-    if(*end != '\0' || tk.text.empty()) fail(tk.line, "expected a number " + context + ", found '" + tk.text + "'");
+    const std::string_view digits = without_plus(tk.text);
+    double v = 0;
+    const auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), v);
+    // Out of range is not an error of the file's syntax: give it the value
+    // strtod would (an infinity or a zero), which later checks name.
+    if(error == std::errc::result_out_of_range && end == digits.data() + digits.size())
+      return std::strtod(std::string(digits).c_str(), nullptr);
+    if(error != std::errc() || end != digits.data() + digits.size())
+      fail(tk.line, "expected a number " + context.str() + ", found '" + std::string(tk.text) + "'");
     return v;
   }
   std::size_t count(const std::string& section)
   {
     const int line = done() ? last_line() : peek().line;
-    const long long n = integer("for the number of " + section);
+    const std::string what = "for the number of " + section;
+    const long long n = integer({nullptr, 0, 0, what.c_str()});
     if(n < 0) fail(line, "negative number of " + section + ": " + std::to_string(n));
     return std::size_t(n);
   }
   // Reads a 1-based vertex index and returns it 0-based.
-  int vertex_index(const std::string& context, std::size_t number_of_vertices)
+  int vertex_index(const Context& context, std::size_t number_of_vertices)
   {
     const int line = done() ? last_line() : peek().line;
     const long long v = integer(context);
     if(v < 1 || std::size_t(v) > number_of_vertices)
-      fail(line, context + " refers to vertex " + std::to_string(v) + "; vertices are numbered 1.." +
+      fail(line, context.str() + " refers to vertex " + std::to_string(v) + "; vertices are numbered 1.." +
                    std::to_string(number_of_vertices));
     return int(v - 1);
   }
@@ -150,7 +170,7 @@ public:
     int line = -1;
     while(!done() && !is_keyword(peek().text))
     {
-      const Token& tk = t_[i_++];
+      const Token tk = next({});
       if(line != -1) text += (tk.line == line) ? " " : "\n";
       text += tk.text;
       line = tk.line;
@@ -160,13 +180,33 @@ public:
   }
 
 private:
+  // Finds the token after the current one; '#' starts a comment to the end of its line.
+  void advance()
+  {
+    const std::size_t n = text_.size();
+    while(pos_ < n)
+    {
+      const char c = text_[pos_];
+      if(c == '\n') { ++line_; ++pos_; }
+      else if(c == '#') { while(pos_ < n && text_[pos_] != '\n') ++pos_; }
+      else if(std::isspace(static_cast<unsigned char>(c))) ++pos_;
+      else break;
+    }
+    const std::size_t begin = pos_;
+    while(pos_ < n && text_[pos_] != '#' && !std::isspace(static_cast<unsigned char>(text_[pos_]))) ++pos_;
+    next_ = {std::string_view(text_).substr(begin, pos_ - begin), line_};
+  }
+
   std::string file_;
-  std::vector<Token> t_;
-  std::size_t i_ = 0;
+  std::string text_;
+  std::size_t pos_ = 0;
+  int line_ = 1;
+  Token next_{{}, 1};
+  int last_line_ = 1;
 };
 
 template <std::size_t N>
-void read_elements(Reader& r, const std::string& name, std::size_t number_of_vertices,
+void read_elements(Reader& r, const char* name, std::size_t number_of_vertices,
                    std::vector<std::array<int, N>>& elements, std::vector<int>& references,
                    std::vector<int>* lines = nullptr)
 {
@@ -174,14 +214,31 @@ void read_elements(Reader& r, const std::string& name, std::size_t number_of_ver
   elements.resize(n);
   references.resize(n);
   if(lines) lines->resize(n);
-  const std::string singular = name.substr(0, name.size() - (name.back() == 's' ? 1 : 0));
   for(std::size_t e = 0; e < n; ++e)
   {
-    const std::string context = "in " + name + " record " + std::to_string(e + 1) + " of " + std::to_string(n);
+    const Context context{name, e + 1, n};
     if(lines) (*lines)[e] = r.done() ? r.last_line() : r.peek().line;
     for(std::size_t k = 0; k < N; ++k) elements[e][k] = r.vertex_index(context, number_of_vertices);
     references[e] = int(r.integer(context));
   }
+}
+
+inline std::string read_whole_file(const std::string& file)
+{
+  std::ifstream in(file, std::ios::binary);
+  if(!in) throw File_error(file + ": cannot open: " + std::strerror(errno));
+  std::string text;
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if(size > 0)
+  {
+    text.resize(std::size_t(size));
+    in.seekg(0, std::ios::beg);
+    in.read(&text[0], size);
+    text.resize(std::size_t(in.gcount()));
+  }
+  if(in.bad()) throw File_error(file + ": cannot read: " + std::strerror(errno));
+  return text;
 }
 
 } // namespace internal_medit
@@ -190,32 +247,31 @@ void read_elements(Reader& r, const std::string& name, std::size_t number_of_ver
 inline Medit_mesh read_medit(const std::string& file)
 {
   using namespace internal_medit;
-  std::ifstream in(file);
-  if(!in) throw File_error(file + ": cannot open: " + std::strerror(errno));
-  Reader r(file, tokenize(in));
+  Reader r(file, read_whole_file(file));
   Medit_mesh m;
   bool has_vertices = false, has_dimension = false, ended = false;
   while(!r.done() && !ended)
   {
-    const Token keyword = r.next("");
-    if(!is_keyword(keyword.text)) r.fail(keyword.line, "expected a section keyword, found '" + keyword.text + "'");
-    const std::string k = lower(keyword.text);
-    if(k == "meshversionformatted") { m.version = std::to_string(r.integer("after MeshVersionFormatted")); }
+    const Token token = r.next({});
+    const std::string word(token.text);
+    if(!is_keyword(word)) r.fail(token.line, "expected a section keyword, found '" + word + "'");
+    const std::string k = lower(word);
+    if(k == "meshversionformatted") { m.version = std::to_string(r.integer({nullptr, 0, 0, "after MeshVersionFormatted"})); }
     else if(k == "dimension")
     {
-      const long long d = r.integer("after Dimension");
-      if(d != 3) r.fail(keyword.line, "dimension " + std::to_string(d) + " is not supported (only 3)");
+      const long long d = r.integer({nullptr, 0, 0, "after Dimension"});
+      if(d != 3) r.fail(token.line, "dimension " + std::to_string(d) + " is not supported (only 3)");
       has_dimension = true;
     }
     else if(k == "vertices")
     {
-      if(has_vertices) r.fail(keyword.line, "second Vertices section");
+      if(has_vertices) r.fail(token.line, "second Vertices section");
       const std::size_t n = r.count("vertices");
       m.vertices.resize(n);
       m.vertex_references.resize(n);
       for(std::size_t v = 0; v < n; ++v)
       {
-        const std::string context = "in Vertices record " + std::to_string(v + 1) + " of " + std::to_string(n);
+        const Context context{"Vertices", v + 1, n};
         int line = 0;
         for(int c = 0; c < 3; ++c)
         {
@@ -230,27 +286,26 @@ inline Medit_mesh read_medit(const std::string& file)
     }
     else if(k == "edges" || k == "triangles" || k == "tetrahedra")
     {
-      if(!has_vertices) r.fail(keyword.line, keyword.text + " before Vertices");
+      if(!has_vertices) r.fail(token.line, word + " before Vertices");
       const std::size_t nv = m.vertices.size();
       if(k == "edges") read_elements(r, "Edges", nv, m.edges, m.edge_references);
       if(k == "triangles") read_elements(r, "Triangles", nv, m.triangles, m.triangle_references);
       if(k == "tetrahedra") read_elements(r, "Tetrahedra", nv, m.tetrahedra, m.tetrahedron_references, &m.tetrahedron_lines);
-      m.sections.push_back({keyword.text, ""});
+      m.sections.push_back({word, ""});
     }
     else if(k == "corners" || k == "requiredvertices")
     {
-      if(!has_vertices) r.fail(keyword.line, keyword.text + " before Vertices");
+      if(!has_vertices) r.fail(token.line, word + " before Vertices");
       std::vector<int>& list = k == "corners" ? m.corners : m.required_vertices;
-      const std::string name = k == "corners" ? "Corners" : "RequiredVertices";
+      const char* name = k == "corners" ? "Corners" : "RequiredVertices";
       const std::size_t n = r.count(name);
       list.resize(n);
       for(std::size_t i = 0; i < n; ++i)
-        list[i] = r.vertex_index("in " + name + " record " + std::to_string(i + 1) + " of " + std::to_string(n),
-                                 m.vertices.size());
+        list[i] = r.vertex_index({name, i + 1, n}, m.vertices.size());
       m.sections.push_back({name, ""});
     }
     else if(k == "end") { ended = true; }
-    else { m.sections.push_back({keyword.text, r.verbatim()}); }
+    else { m.sections.push_back({word, r.verbatim()}); }
   }
   if(!has_dimension && m.sections.empty()) throw File_error(file + ":1: not a MEDIT mesh (no Dimension, no Vertices)");
   if(!has_vertices) throw File_error(file + ":" + std::to_string(r.last_line()) + ": no Vertices section");

@@ -6,6 +6,7 @@
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_TETRAHEDRAL_BOUNDARY_H
 
 #include <CGAL/Variational_mesh_optimization/internal/boundary_geometry.h>
+#include <CGAL/Variational_mesh_optimization/internal/parallel.h>
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedron_element.h>
 
 #include <algorithm>
@@ -13,11 +14,50 @@
 #include <climits>
 #include <cmath>
 #include <cstdint>
+#include <iterator>
 #include <vector>
 
 namespace CGAL {
 namespace Variational_mesh_optimization {
 namespace internal {
+
+/// The faces of `count` tetrahedra, `make(t, f)` filling the four of
+/// tetrahedron t (each with its vertices in increasing order in `sorted`),
+/// ordered by `less`, which must order first by sorted[0]: a counting sort by
+/// the smallest vertex, then each vertex's few faces sorted, in parallel. (A
+/// full sort of all the faces was a fifth of `vmo optimize`'s time on 4M
+/// tetrahedra.)
+template <class Face, class Make, class Less>
+std::vector<Face> faces_in_order(std::size_t count, const Make& make, const Less& less)
+{
+  std::uint32_t n = 0;
+  Face f[4];
+  for(std::size_t t = 0; t < count; ++t)
+  {
+    make(t, f);
+    for(int k = 0; k < 4; ++k) n = (std::max)(n, f[k].sorted[0] + 1);
+  }
+  std::vector<std::size_t> offset(std::size_t(n) + 1, 0);
+  for(std::size_t t = 0; t < count; ++t)
+  {
+    make(t, f);
+    for(int k = 0; k < 4; ++k) ++offset[f[k].sorted[0] + 1];
+  }
+  for(std::size_t a = 0; a < n; ++a) offset[a + 1] += offset[a];
+  std::vector<Face> faces(offset[n]);
+  std::vector<std::size_t> next(offset.begin(), offset.end() - 1);
+  for(std::size_t t = 0; t < count; ++t)
+  {
+    make(t, f);
+    for(int k = 0; k < 4; ++k) faces[next[f[k].sorted[0]]++] = f[k];
+  }
+  parallel_for_each_index(
+    n, [&](std::size_t a) {
+      std::sort(faces.begin() + std::ptrdiff_t(offset[a]), faces.begin() + std::ptrdiff_t(offset[a + 1]), less);
+    },
+    256);
+  return faces;
+}
 
 /// Faces of positively oriented tetrahedra that lie on one tetrahedron
 /// (oriented outwards) or, with `labels` (one per tetrahedron), between two
@@ -30,25 +70,22 @@ std::vector<std::array<std::uint32_t, 3>> surface_faces(const TetRange& tets, co
     std::array<std::uint32_t, 3> sorted, oriented;
     std::uint32_t tet;
   };
-  std::vector<Face> faces;
-  faces.reserve(4 * tets.size());
-  std::uint32_t t_index = 0;
-  for(const auto& t : tets)
-  {
-    for(int k = 0; k < 4; ++k)
-    {
-      const int* p = Tetrahedron_element::relabel(k);
-      // (x_p1, x_p2, x_p3) seen from x_p0 is clockwise: outward for the cell.
-      Face f;
-      f.oriented = {std::uint32_t(t[p[1]]), std::uint32_t(t[p[2]]), std::uint32_t(t[p[3]])};
-      f.sorted = f.oriented;
-      std::sort(f.sorted.begin(), f.sorted.end());
-      f.tet = t_index;
-      faces.push_back(f);
-    }
-    ++t_index;
-  }
-  std::sort(faces.begin(), faces.end(), [](const Face& a, const Face& b) { return a.sorted < b.sorted; });
+  const auto begin = std::begin(tets);
+  const std::vector<Face> faces = faces_in_order<Face>(
+    std::size_t(std::distance(std::begin(tets), std::end(tets))),
+    [&](std::size_t t, Face* f) {
+      const auto& c = *(begin + std::ptrdiff_t(t));
+      for(int k = 0; k < 4; ++k)
+      {
+        const int* p = Tetrahedron_element::relabel(k);
+        // (x_p1, x_p2, x_p3) seen from x_p0 is clockwise: outward for the cell.
+        f[k].oriented = {std::uint32_t(c[p[1]]), std::uint32_t(c[p[2]]), std::uint32_t(c[p[3]])};
+        f[k].sorted = f[k].oriented;
+        std::sort(f[k].sorted.begin(), f[k].sorted.end());
+        f[k].tet = std::uint32_t(t);
+      }
+    },
+    [](const Face& a, const Face& b) { return a.sorted < b.sorted; });
   std::vector<std::array<std::uint32_t, 3>> result;
   for(std::size_t i = 0; i < faces.size();)
   {
@@ -89,22 +126,22 @@ void subdomain_boundary_faces(const TetRange& tets, std::size_t count, const std
     std::array<std::uint32_t, 3> sorted, oriented;
     std::uint32_t subdomain;
   };
-  std::vector<Face> all;
-  all.reserve(4 * count);
-  for(std::size_t t = 0; t < count; ++t)
-    for(int k = 0; k < 4; ++k)
-    {
-      const int* p = Tetrahedron_element::relabel(k);
-      Face f;
-      f.oriented = {std::uint32_t(tets[t][p[1]]), std::uint32_t(tets[t][p[2]]), std::uint32_t(tets[t][p[3]])};
-      f.sorted = f.oriented;
-      std::sort(f.sorted.begin(), f.sorted.end());
-      f.subdomain = number(t);
-      all.push_back(f);
-    }
-  std::sort(all.begin(), all.end(), [](const Face& a, const Face& b) {
-    return a.sorted < b.sorted || (a.sorted == b.sorted && a.subdomain < b.subdomain);
-  });
+  const std::vector<Face> all = faces_in_order<Face>(
+    count,
+    [&](std::size_t t, Face* f) {
+      const std::uint32_t s = number(t);
+      for(int k = 0; k < 4; ++k)
+      {
+        const int* p = Tetrahedron_element::relabel(k);
+        f[k].oriented = {std::uint32_t(tets[t][p[1]]), std::uint32_t(tets[t][p[2]]), std::uint32_t(tets[t][p[3]])};
+        f[k].sorted = f[k].oriented;
+        std::sort(f[k].sorted.begin(), f[k].sorted.end());
+        f[k].subdomain = s;
+      }
+    },
+    [](const Face& a, const Face& b) {
+      return a.sorted < b.sorted || (a.sorted == b.sorted && a.subdomain < b.subdomain);
+    });
   faces.clear();
   subdomain.clear();
   for(std::size_t i = 0; i < all.size();)
@@ -172,12 +209,17 @@ bool find_misplaced_face(const TetRange& tets, Misplaced_face& bad)
     std::sort(v.begin(), v.end());
     return u == v;
   };
+  parallel_for_each_index(
+    n, [&](std::size_t a) {
+      std::sort(entries.begin() + std::ptrdiff_t(offset[a]), entries.begin() + std::ptrdiff_t(offset[a + 1]),
+                [](const Entry& x, const Entry& y) {
+                  return x.b < y.b || (x.b == y.b && (x.c < y.c || (x.c == y.c && x.tet < y.tet)));
+                });
+    },
+    256);
   for(std::uint32_t a = 0; a < n; ++a)
   {
     const auto first = entries.begin() + std::ptrdiff_t(offset[a]), last = entries.begin() + std::ptrdiff_t(offset[a + 1]);
-    std::sort(first, last, [](const Entry& x, const Entry& y) {
-      return x.b < y.b || (x.b == y.b && (x.c < y.c || (x.c == y.c && x.tet < y.tet)));
-    });
     for(auto i = first; i != last;)
     {
       auto j = i + 1;
@@ -260,25 +302,33 @@ Boundary_description tetrahedral_boundary_description(
   }
   // A given triangle inside the mesh is an internal surface if it is a face
   // of a tetrahedron; one that is not is ignored.
-  std::vector<std::array<std::uint32_t, 3>> tet_faces;
+  struct Face
+  {
+    std::array<std::uint32_t, 3> sorted;
+  };
+  const auto by_vertices = [](const Face& a, const Face& b) { return a.sorted < b.sorted; };
+  std::vector<Face> tet_faces;
   for(std::size_t i = 0; i < given.size(); ++i)
   {
     if(matched[i] || (i > 0 && given[i].first == given[i - 1].first)) continue;
     if(tet_faces.empty())
     {
-      for(const auto& t : tets)
-        for(int k = 0; k < 4; ++k)
-        {
-          std::array<std::uint32_t, 3> f;
-          int m = 0;
-          for(int j = 0; j < 4; ++j)
-            if(j != k) f[m++] = std::uint32_t(t[j]);
-          std::sort(f.begin(), f.end());
-          tet_faces.push_back(f);
-        }
-      std::sort(tet_faces.begin(), tet_faces.end());
+      const auto begin = std::begin(tets);
+      tet_faces = faces_in_order<Face>(
+        std::size_t(std::distance(std::begin(tets), std::end(tets))),
+        [&](std::size_t t, Face* f) {
+          const auto& c = *(begin + std::ptrdiff_t(t));
+          for(int k = 0; k < 4; ++k)
+          {
+            int m = 0;
+            for(int j = 0; j < 4; ++j)
+              if(j != k) f[k].sorted[m++] = std::uint32_t(c[j]);
+            std::sort(f[k].sorted.begin(), f[k].sorted.end());
+          }
+        },
+        by_vertices);
     }
-    if(!std::binary_search(tet_faces.begin(), tet_faces.end(), given[i].first)) continue;
+    if(!std::binary_search(tet_faces.begin(), tet_faces.end(), Face{given[i].first}, by_vertices)) continue;
     d.faces.push_back(given[i].first);
     d.face_label.push_back(given[i].second);
   }
@@ -294,9 +344,8 @@ std::vector<std::uint32_t> cap_elements(const Elements& tets, std::size_t count,
   std::vector<std::array<std::uint32_t, 3>> keys(faces);
   for(auto& f : keys) std::sort(f.begin(), f.end());
   std::sort(keys.begin(), keys.end());
-  std::vector<std::uint32_t> caps;
-  for(std::size_t t = 0; t < count; ++t)
-  {
+  std::vector<char> is_cap(count, 0);
+  parallel_for_each_index(count, [&](std::size_t t) {
     int on_surface = 0;
     for(int k = 0; k < 4; ++k)
     {
@@ -307,8 +356,11 @@ std::vector<std::uint32_t> cap_elements(const Elements& tets, std::size_t count,
       std::sort(f.begin(), f.end());
       on_surface += std::binary_search(keys.begin(), keys.end(), f);
     }
-    if(on_surface >= 2) caps.push_back(std::uint32_t(t));
-  }
+    is_cap[t] = on_surface >= 2;
+  });
+  std::vector<std::uint32_t> caps;
+  for(std::size_t t = 0; t < count; ++t)
+    if(is_cap[t]) caps.push_back(std::uint32_t(t));
   return caps;
 }
 
@@ -325,11 +377,13 @@ std::vector<float> volume_budget_weights(const std::vector<Vec3>& points, const 
   const double pi = 3.14159265358979323846, near_worst = 5, low = 20, high = 160;
   const float worst_weight = 1.0f, bad_weight = 0.2f, other_weight = 0.01f;
   std::vector<double> cos_min(count), cos_max(count);
+  parallel_for_each_index(count, [&](std::size_t t) {
+    const Vec3 p[4] = {points[tets[t][0]], points[tets[t][1]], points[tets[t][2]], points[tets[t][3]]};
+    Tetrahedron_element::angle_cosine_extremes(p, cos_min[t], cos_max[t]);
+  });
   double worst_cos_min = -1, worst_cos_max = 1;
   for(std::size_t t = 0; t < count; ++t)
   {
-    const Vec3 p[4] = {points[tets[t][0]], points[tets[t][1]], points[tets[t][2]], points[tets[t][3]]};
-    Tetrahedron_element::angle_cosine_extremes(p, cos_min[t], cos_max[t]);
     worst_cos_min = (std::max)(worst_cos_min, cos_min[t]);
     worst_cos_max = (std::min)(worst_cos_max, cos_max[t]);
   }

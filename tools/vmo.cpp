@@ -475,8 +475,9 @@ int optimize_surface(const Optimize_options& o, bool progress)
     j << "\n  ]\n}\n";
     write_text_atomically(o.report, j.str());
   }
-  std::printf("%s: %zu triangles, %d iterations (%s) in %.2f s\n", o.output.c_str(), s.triangles.size(),
-              int(result.history.size()) - 1, code_name(result.code), seconds);
+  const int surface_iterations = int(result.history.size()) - 1;
+  std::printf("%s: %zu triangles, %d iteration%s (%s) in %.2f s\n", o.output.c_str(), s.triangles.size(),
+              surface_iterations, surface_iterations == 1 ? "" : "s", code_name(result.code), seconds);
   std::printf("min angle %.2f -> %.2f, max angle %.2f -> %.2f, flipped triangles %zu\n", before.min_angle,
               after.min_angle, before.max_angle, after.max_angle, flipped);
   std::printf("vertices: %zu on the surface, %zu on feature curves, %zu fixed; largest distance to the input %.3g "
@@ -558,8 +559,9 @@ int run_optimize(Arguments args)
   const Optimize_outcome r = optimize_in_place(in.mesh, in.tets, o, ::isatty(2));
   VMO::IO::write_medit_atomically(o.output, in.mesh);
   if(!o.report.empty()) write_text_atomically(o.report, json_report(o, r));
-  std::printf("%s: %zu tetrahedra, %d iterations (%s) in %.2f s\n", o.output.c_str(), in.tets.size(),
-              int(r.result.history.size()) - 1, code_name(r.result.code), r.seconds);
+  const int iterations = int(r.result.history.size()) - 1;
+  std::printf("%s: %zu tetrahedra, %d iteration%s (%s) in %.2f s\n", o.output.c_str(), in.tets.size(), iterations,
+              iterations == 1 ? "" : "s", code_name(r.result.code), r.seconds);
   std::printf("min dihedral %.2f -> %.2f, max dihedral %.2f -> %.2f\n", r.before.min_dihedral_angle,
               r.after.min_dihedral_angle, r.before.max_dihedral_angle, r.after.max_dihedral_angle);
   if(!o.fixed_boundary)

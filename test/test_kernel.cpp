@@ -1083,6 +1083,55 @@ static void test_volume_bound_per_subdomain()
 
 // Two subdomains in a cube (x below and above the middle): the interface
 // slides in its plane, each subdomain keeps its volume.
+// The face matching used by the boundary and the volume bound (buckets by
+// smallest vertex, sorted in parallel) against a plain reference: every face
+// counted with a map. Tetrahedra shuffled and labelled at random.
+static void test_face_matching_against_a_map()
+{
+  Lattice m = jittered_lattice(5, 0.3);
+  std::shuffle(m.tets.begin(), m.tets.end(), rng);
+  std::vector<long long> label(m.tets.size());
+  for(auto& l : label) l = std::uniform_int_distribution<int>(1, 3)(rng);
+  using Face = std::array<std::uint32_t, 3>;
+  std::map<Face, std::vector<std::pair<Face, std::size_t>>> uses; // sorted key -> (outward face, tet)
+  for(std::size_t t = 0; t < m.tets.size(); ++t)
+    for(int k = 0; k < 4; ++k)
+    {
+      const int* p = Tetrahedron_element::relabel(k);
+      const Face f = {std::uint32_t(m.tets[t][p[1]]), std::uint32_t(m.tets[t][p[2]]), std::uint32_t(m.tets[t][p[3]])};
+      Face key = f;
+      std::sort(key.begin(), key.end());
+      uses[key].push_back({f, t});
+    }
+  std::vector<Face> expected;             // surface_faces with labels, in key order
+  std::vector<std::pair<Face, std::uint32_t>> expected_sides; // subdomain_boundary_faces
+  for(const auto& [key, u] : uses)
+  {
+    if(u.size() == 1) { expected.push_back(u[0].first); expected_sides.push_back({u[0].first, std::uint32_t(label[u[0].second] - 1)}); }
+    if(u.size() == 2 && label[u[0].second] != label[u[1].second])
+    {
+      const bool first_smaller = label[u[0].second] < label[u[1].second];
+      expected.push_back(first_smaller ? u[0].first : u[1].first);
+      for(int i : {first_smaller ? 0 : 1, first_smaller ? 1 : 0})
+        expected_sides.push_back({u[i].first, std::uint32_t(label[u[i].second] - 1)});
+    }
+  }
+  CHECK(VMO::internal::surface_faces(m.tets, &label) == expected);
+  std::vector<Face> faces;
+  std::vector<std::uint32_t> subdomain;
+  VMO::internal::subdomain_boundary_faces(m.tets, m.tets.size(), &label, faces, subdomain);
+  bool same = faces.size() == expected_sides.size();
+  for(std::size_t i = 0; same && i < faces.size(); ++i)
+    same = faces[i] == expected_sides[i].first && subdomain[i] == expected_sides[i].second;
+  CHECK(same);
+  VMO::internal::Misplaced_face bad;
+  CHECK(!VMO::internal::find_misplaced_face(m.tets, bad));
+  std::vector<std::array<int, 4>> repeated = m.tets;
+  repeated.push_back(m.tets[7]);
+  CHECK(VMO::internal::find_misplaced_face(repeated, bad) && bad.kind == VMO::internal::Misplaced_face::REPEATED_TETRAHEDRON &&
+        bad.first_tet == 7 && bad.second_tet == m.tets.size());
+}
+
 static void test_interface_between_subdomains()
 {
   const int n = 6;
@@ -1629,6 +1678,7 @@ int main()
   test_volume_budget_weights();
   test_volume_budget_commits_the_move_taken();
   test_volume_budget_concurrent_cross_terms();
+  test_face_matching_against_a_map();
   test_interface_between_subdomains();
   test_sizing_field();
   test_constrained_vertices_stay();

@@ -49,10 +49,10 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/VariationalMeshOptimizationConfig.cmak
 # CGAL's sample surfaces from Debian's libcgal-demo archive (never committed).
 set(VMO_DATA_DIR ${CMAKE_CURRENT_BINARY_DIR}/data)
 set(VMO_DATA_ARCHIVE /usr/share/doc/libcgal-dev/data.tar.gz)
-if(EXISTS ${VMO_DATA_ARCHIVE} AND NOT EXISTS ${VMO_DATA_DIR}/meshes/fandisk.off)
+if(EXISTS ${VMO_DATA_ARCHIVE} AND NOT EXISTS ${VMO_DATA_DIR}/meshes/pinion_small.off)
   execute_process(COMMAND tar -xzf ${VMO_DATA_ARCHIVE} -C ${CMAKE_CURRENT_BINARY_DIR}
                           data/meshes/hand.off data/meshes/elephant.off data/meshes/fandisk.off
-                          data/meshes/ChineseDragon-10kv.off
+                          data/meshes/ChineseDragon-10kv.off data/meshes/pinion_small.off
                   RESULT_VARIABLE VMO_TAR_RESULT)
   if(NOT VMO_TAR_RESULT EQUAL 0)
     message(WARNING "could not unpack CGAL's sample meshes from ${VMO_DATA_ARCHIVE}")

@@ -274,6 +274,19 @@ assert r["max_relative_volume_change"] < 1e-3
 assert r["after"]["min_dihedral_angle"] >= r["before"]["min_dihedral_angle"]
 assert r["after"]["inverted_or_flat"] == 0
 PY
+  # Planar faces whose mesh holds flat caps (pinion_small with features: 57
+  # caps under 1 degree in its flat patches, which sliding cannot open):
+  # polishing must not sacrifice their neighbours to them, so the tetrahedra
+  # under 10 degrees must not grow in number (they did: 680 -> 877).
+  if [ -f "$data/meshes/pinion_small.off" ] &&
+     "$vmo" mesh "$data/meshes/pinion_small.off" -o pinion.mesh --features > out.txt 2> err.txt &&
+     "$vmo" optimize pinion.mesh -o pinion-opt.mesh --report pinion.json > /dev/null 2>> err.txt; then
+    python3 -c '
+import json, sys
+r = json.load(open("pinion.json")); b, a = r["before"], r["after"]
+print("pinion_small with features: under 10 degrees %d -> %d" % (b["tetrahedra_min_dihedral_below_10"], a["tetrahedra_min_dihedral_below_10"]))
+sys.exit(0 if a["tetrahedra_min_dihedral_below_10"] <= b["tetrahedra_min_dihedral_below_10"] and a["inverted_or_flat"] == 0 else 1)' && ok || bad "pinion_small with features: more tetrahedra under 10 degrees"
+  else bad "pinion_small with features: $(cat err.txt)"; fi
   # The volume bound on a convex mesh, where sliding only loses volume, over
   # many iterations (polishing's compass search once recorded the volume
   # change of its last trial instead of the move it made: 0.121% here).

@@ -845,6 +845,50 @@ static void test_corner_of_a_detected_crease()
   }
 }
 
+// Caps the boundary keeps flat, on a 7 x 7 grid z = k x^2 whose squares
+// are split along a diagonal: the tetrahedron of a square's four corners
+// has its two triangles on the surface (a cap). On the plane (k = 0) a
+// cap inside the grid and one on its border (two curve vertices, their
+// curve in the plane) are kept flat; bent (k = 0.05: the faces turn by
+// about 5.7 degrees per column) neither is, nor is a flat tetrahedron with
+// a vertex off the surface, nor any cap once vertices may leave the surface.
+// With one corner of the inner cap lifted by 5e-4 (its faces still within
+// 0.03 degrees of the plane, the cap's smallest angle 0.04 degrees: thick
+// enough to be raised), only the border cap is kept flat.
+static void test_caps_kept_flat()
+{
+  auto index = [](int x, int y) { return std::uint32_t(7 * x + y); };
+  const std::vector<std::array<std::uint32_t, 4>> tets{{index(3, 3), index(4, 3), index(4, 4), index(3, 4)},
+                                                       {index(0, 3), index(1, 3), index(1, 4), index(0, 4)},
+                                                       {index(3, 3), index(4, 3), index(4, 4), 49}};
+  const std::vector<std::uint32_t> caps{0, 1, 2};
+  for(double k : {0.0, 0.05})
+    for(double tolerance : {0.0, 0.01})
+      for(double lift : {0.0, 5e-4})
+      {
+        std::vector<Vec3> points;
+        for(int x = 0; x < 7; ++x)
+          for(int y = 0; y < 7; ++y) points.push_back({double(x), double(y), k * x * x});
+        points[index(4, 4)][2] += lift;
+        points.push_back({3.5, 3.5, 0.0}); // 49: a vertex inside, not on the surface
+        Boundary_description d;
+        for(int x = 0; x < 6; ++x)
+          for(int y = 0; y < 6; ++y)
+          {
+            d.faces.push_back({index(x, y), index(x + 1, y), index(x + 1, y + 1)});
+            d.faces.push_back({index(x, y), index(x + 1, y + 1), index(x, y + 1)});
+          }
+        d.surface_tolerance = tolerance;
+        std::vector<std::uint8_t> motion(points.size(), 3);
+        Boundary_geometry g(points, d, motion);
+        CHECK(g.vertex_class(index(0, 3)) == Boundary_geometry::CURVE);
+        const std::vector<std::uint32_t> flat = g.caps_kept_flat(tets, caps);
+        std::vector<std::uint32_t> expected;
+        if(k == 0 && tolerance == 0) expected = lift == 0 ? std::vector<std::uint32_t>{0, 1} : std::vector<std::uint32_t>{1};
+        CHECK_MSG(flat == expected, "k %g, tolerance %g, lift %g: %zu caps kept flat", k, tolerance, lift, flat.size());
+      }
+}
+
 // A unit cube with a low pyramid on top (apex 8 at height 1.1), its faces
 // oriented outwards, and a volume tolerance of 0.1%.
 static void cube_with_pyramid(std::vector<Vec3>& points, Boundary_description& d)
@@ -1674,6 +1718,7 @@ int main()
   test_symmetric_eigen();
   test_boundary_classes_on_a_cone();
   test_corner_of_a_detected_crease();
+  test_caps_kept_flat();
   test_volume_budget_shared_again();
   test_volume_budget_weights();
   test_volume_budget_commits_the_move_taken();

@@ -339,7 +339,8 @@ std::string json_report(const Optimize_options& o, const Optimize_outcome& r)
     << "\",\n  \"return_code\": \"" << code_name(res.code) << "\",\n  \"seconds\": " << r.seconds
     << ",\n  \"vertices\": {\"free\": " << res.free_vertices << ", \"surface\": " << res.surface_vertices
     << ", \"curve\": " << res.curve_vertices << ", \"fixed\": " << res.fixed_vertices << "}"
-    << ",\n  \"caps\": " << r.caps << ",\n  \"bounding_box_diagonal\": " << r.diagonal
+    << ",\n  \"caps\": " << r.caps << ",\n  \"caps_kept_flat\": " << res.caps_kept_flat
+    << ",\n  \"bounding_box_diagonal\": " << r.diagonal
     << ",\n  \"max_distance_to_input_boundary\": " << res.max_distance_to_input_boundary
     << ",\n  \"max_distance_to_input_boundary_relative\": "
     << (r.diagonal > 0 ? res.max_distance_to_input_boundary / r.diagonal : 0.0)

@@ -252,6 +252,7 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     sliding.frames = geometry->frames();
     sliding.on_geometry = geometry->on_geometry();
     sliding.caps = VMO::internal::cap_elements(mesh.elements, mesh.number_of_energy_elements, boundary.faces);
+    sliding.flat_caps = geometry->caps_kept_flat(mesh.elements, sliding.caps);
     VMO::internal::Boundary_geometry* g = geometry.get();
     sliding.project = [g](std::uint32_t v, const Vec3& p, Vec3& frame) { return g->project(v, p, frame); };
     sliding.accept = [g](std::uint32_t v, const Vec3& y) { g->accept(v, y); };

@@ -240,6 +240,7 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
     sliding.frames = geometry->frames();
     sliding.on_geometry = geometry->on_geometry();
     sliding.caps = internal::cap_elements(mesh.elements, mesh.number_of_energy_elements, boundary.faces);
+    sliding.flat_caps = geometry->caps_kept_flat(mesh.elements, sliding.caps);
     internal::Boundary_geometry* g = geometry.get();
     sliding.project = [g](std::uint32_t v, const Vec3& p, Vec3& frame) { return g->project(v, p, frame); };
     sliding.accept = [g](std::uint32_t v, const Vec3& y) { g->accept(v, y); };
@@ -254,6 +255,7 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
   Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion, fixed ? nullptr : &sliding);
   Optimization_result result = kernel.run(options);
   if(geometry) result.max_distance_to_input_boundary = geometry->max_distance_to_input(mesh.points);
+  result.caps_kept_flat = sliding.flat_caps.size();
   internal::count_vertex_classes(mesh.motion, geometry.get(), result);
   for(std::size_t i = 0; i < n; ++i)
     for(int c = 0; c < 3; ++c) points[i][c] = mesh.points[mesh.position_of[i]][c];

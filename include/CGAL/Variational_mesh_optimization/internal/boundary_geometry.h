@@ -100,6 +100,24 @@ inline void symmetric_eigen(const Sym3& s, double value[3], Vec3 vector[3])
   }
 }
 
+/// The smallest dihedral angle of the tetrahedron p, in radians (from the
+/// sine and cosine of each angle, exact enough near 0 where acos is not).
+inline double smallest_dihedral_angle(const Vec3 p[4])
+{
+  double smallest = 4;
+  for(int i = 0; i < 4; ++i)
+    for(int j = i + 1; j < 4; ++j)
+    {
+      int k = 0;
+      while(k == i || k == j) ++k;
+      const int l = 6 - i - j - k;
+      const Vec3 e = p[j] - p[i];
+      const Vec3 n1 = cross(e, p[k] - p[i]), n2 = cross(e, p[l] - p[i]);
+      smallest = (std::min)(smallest, std::atan2(std::sqrt(squared_length(cross(n1, n2))), dot(n1, n2)));
+    }
+  return smallest;
+}
+
 /// One use of an edge (a, b), a < b, by a face.
 struct Edge_use
 {
@@ -205,6 +223,13 @@ class Boundary_geometry
 public:
   enum Vertex_class : std::uint8_t { INTERIOR = 0, SURFACE, CURVE, CORNER };
   static constexpr double curve_corner_angle = 30.0; // degrees
+  // A cap is kept flat (caps_kept_flat) where the input around it is a plane
+  // within this angle: the flat caps of CAD meshes' planar faces are, those of
+  // curved patches (holes, fillets: several degrees per face) are not.
+  static constexpr double flat_cap_angle = 0.5; // degrees
+  // ... and where the cap is flat to within this smallest dihedral angle
+  // (pinion_small with features: 57 caps at 1e-5 to 3e-4 degrees).
+  static constexpr double flat_cap_smallest_angle = 1e-3; // degrees
 
   /// `motion` is updated: a movable vertex of the boundary (motion != 0) gets
   /// 2 on a surface (3 with a surface tolerance), 1 on a curve, 0 at a
@@ -599,6 +624,70 @@ public:
     return parallel_reduce_index(
       points.size(), 0.0, [&](std::size_t v) { return distance_to_input(std::uint32_t(v), points[v]); },
       [](double a, double b) { return (std::max)(a, b); });
+  }
+
+  /// The caps among `caps` (indices into `tets`, sorted) that the boundary
+  /// keeps flat: the input is a plane around each of its vertices, within
+  /// `angle` degrees, so no motion it allows can open the cap. Each vertex is
+  /// a corner, on a curve running in the plane, or on a surface whose input
+  /// faces around it (in its patch) all lie in the plane; and the cap's four
+  /// vertices lie in it now, its smallest dihedral angle under
+  /// `smallest_angle` degrees. A flat cap in a curved patch is not one of
+  /// them: sliding over the bend opens it. Nor is a thicker one: moving a
+  /// vertex in the plane towards the opposite edge raises its smallest angle
+  /// by a factor of 30 to 80 (cheese and fandisk with features: 0.02 degrees
+  /// to 0.6-1.5), and that is often the mesh's worst angle. None when
+  /// vertices may leave the surface.
+  template <class Tets>
+  std::vector<std::uint32_t> caps_kept_flat(const Tets& tets, const std::vector<std::uint32_t>& caps,
+                                            double angle = flat_cap_angle,
+                                            double smallest_angle = flat_cap_smallest_angle) const
+  {
+    std::vector<std::uint32_t> flat;
+    if(tolerance_ > 0 || !(angle > 0)) return flat;
+    const double pi = 3.14159265358979323846;
+    const double cos_angle = std::cos(angle * pi / 180), sin_angle = std::sin(angle * pi / 180);
+    std::vector<char> is_flat(caps.size(), 0);
+    parallel_for_each_index(caps.size(), [&](std::size_t i) {
+      const auto& t = tets[caps[i]];
+      Vec3 normal{0, 0, 0};
+      bool has_normal = false;
+      for(int k = 0; k < 4; ++k)
+      {
+        const std::uint32_t v = std::uint32_t(t[k]);
+        if(class_[v] != SURFACE) continue;
+        for(std::uint32_t j = vertex_face_offsets_[v]; j < vertex_face_offsets_[v + 1]; ++j)
+        {
+          const std::uint32_t f = vertex_faces_[j];
+          if(face_patch_[f] != home_[v]) continue;
+          const Vec3& m = face_normal_[f];
+          if(!has_normal)
+          {
+            normal = m;
+            has_normal = squared_length(m) > 0;
+            if(!has_normal) return;
+          }
+          else if(!(std::abs(dot(m, normal)) >= cos_angle)) return;
+        }
+      }
+      if(!has_normal) return; // no surface vertex: no plane to hold the cap to
+      double longest = 0, farthest = 0;
+      for(int k = 0; k < 4; ++k)
+      {
+        const std::uint32_t v = std::uint32_t(t[k]);
+        const Vec3& x = (*current_)[v];
+        if(class_[v] == CURVE && !(std::abs(dot(frames_[v], normal)) <= sin_angle)) return;
+        if(class_[v] == INTERIOR) return;
+        farthest = (std::max)(farthest, std::abs(dot(x - (*current_)[std::uint32_t(t[0])], normal)));
+        for(int j = k + 1; j < 4; ++j) longest = (std::max)(longest, squared_length(x - (*current_)[std::uint32_t(t[j])]));
+      }
+      Vec3 q[4];
+      for(int k = 0; k < 4; ++k) q[k] = (*current_)[std::uint32_t(t[k])];
+      is_flat[i] = farthest <= sin_angle * std::sqrt(longest) && smallest_dihedral_angle(q) < smallest_angle * pi / 180;
+    });
+    for(std::size_t i = 0; i < caps.size(); ++i)
+      if(is_flat[i]) flat.push_back(caps[i]);
+    return flat;
   }
 
 private:

@@ -69,6 +69,10 @@ struct Optimization_result
   /// Vertices by how they moved: free inside, sliding on a surface, along a
   /// curve, and fixed (corners, constrained vertices, and the whole boundary when it is fixed).
   std::size_t free_vertices = 0, surface_vertices = 0, curve_vertices = 0, fixed_vertices = 0;
+  /// Caps (tetrahedra with two faces on the boundary) whose four vertices the
+  /// sliding boundary holds to one plane of the input, so that no move opens
+  /// them (doc/design.md); 0 with a fixed boundary.
+  std::size_t caps_kept_flat = 0;
   /// Volume of each subdomain (label) before and after the run.
   struct Subdomain_volume
   {
@@ -165,6 +169,16 @@ struct Boundary_motion
   // every other element fall to its level; each is held to its own worst
   // angles instead (or to the bound, if that is looser).
   std::vector<std::uint32_t> caps;
+  // The caps (sorted, among `caps`) the boundary keeps flat: no motion it
+  // allows opens them. Their energy, unbounded as they flatten, would steer
+  // their vertices' directions, so the directions leave it out; and as the
+  // worst of their stars they would let polishing accept a move that raises
+  // them by a hair and lowers their neighbours to their level, so polishing
+  // lets their neighbours fall no lower than its thresholds for them (see
+  // improves_star). The guard still holds each to its own angles, the run's
+  // final polish treats them like any element, and they stay in the
+  // reported extremes.
+  std::vector<std::uint32_t> flat_caps;
 };
 
 template <class Element>
@@ -232,6 +246,8 @@ public:
       is_cap_.assign(n_energy_, 0);
       for(std::uint32_t e : boundary_->caps)
         if(e < n_energy_) is_cap_[e] = 1;
+      for(std::uint32_t e : boundary_->flat_caps)
+        if(e < n_energy_ && is_cap_[e]) is_cap_[e] = 2;
       cap_cos_.assign(2 * boundary_->caps.size(), 0.0);
     }
 
@@ -391,26 +407,38 @@ private:
   // cap, than its own angles when they are worse than the bound).
   bool violates_guard(std::size_t e, const Vec3* q) const
   {
-    if(!opt_.worst_element_guard || e >= n_energy_) return false;
+    if(e >= n_energy_ || (!opt_.worst_element_guard && !is_kept_flat(e))) return false;
     double c_min, c_max;
     guard_bounds(e, c_min, c_max);
     return Element::violates_angle_bounds(q, c_min, c_max);
   }
-  // The guard's bounds for element e, as cosines (no bound: -2 and 2).
+  // The guard's bounds for element e, as cosines (no bound: -2 and 2). A
+  // cap kept flat has no energy to hold it: without the guard, it is held
+  // to its own angles.
   void guard_bounds(std::size_t e, double& c_min, double& c_max) const
   {
     c_min = 2;
     c_max = -2;
-    if(!opt_.worst_element_guard || e >= n_energy_) return;
-    c_min = worst_.guard_cos_min_angle;
-    c_max = worst_.guard_cos_max_angle;
+    if(e >= n_energy_) return;
+    if(opt_.worst_element_guard)
+    {
+      c_min = worst_.guard_cos_min_angle;
+      c_max = worst_.guard_cos_max_angle;
+    }
+    else if(!is_kept_flat(e)) return;
     if(!is_cap_.empty() && is_cap_[e])
     {
       const std::size_t i = std::size_t(std::lower_bound(boundary_->caps.begin(), boundary_->caps.end(), std::uint32_t(e)) -
                                         boundary_->caps.begin());
-      c_min = (std::max)(c_min, cap_cos_[2 * i]);
-      c_max = (std::min)(c_max, cap_cos_[2 * i + 1]);
+      c_min = opt_.worst_element_guard ? (std::max)(c_min, cap_cos_[2 * i]) : cap_cos_[2 * i];
+      c_max = opt_.worst_element_guard ? (std::min)(c_max, cap_cos_[2 * i + 1]) : cap_cos_[2 * i + 1];
     }
+  }
+
+  // A cap the boundary keeps flat (Boundary_motion::flat_caps).
+  bool is_kept_flat(std::size_t e) const
+  {
+    return !is_cap_.empty() && e < n_energy_ && is_cap_[e] == 2 && !polishing_extremes_;
   }
 
   bool is_movable(std::size_t e) const
@@ -524,7 +552,7 @@ private:
       hessian_[v] = Sym3{0, 0, 0, 0, 0, 0};
     });
     for_each_element_by_colour([&](std::size_t e) {
-      if(e >= n_energy_ || !is_movable(e)) return;
+      if(e >= n_energy_ || !is_movable(e) || is_kept_flat(e)) return;
       const Element_vertices& vertices = elements_[e];
       Vec3 p[L];
       gather(e, p);
@@ -783,7 +811,7 @@ private:
       guard_bounds(e, c_min, c_max);
       int mark = 0;
       const bool breaks_guard = Element::guard_and_polish_tests(q, c_min, c_max, polish_low, polish_high, mark);
-      if(opt_.worst_element_guard && breaks_guard) return 0.5f;
+      if(breaks_guard) return 0.5f; // (no bounds without the guard, but for caps kept flat)
       move_mark_[e] = std::uint8_t(mark);
       return 1.0f;
     }
@@ -1059,15 +1087,36 @@ private:
   // large-angle target the smallest angle no worse than the star's own (a
   // cap's repair must not open a new sliver); every element valid and
   // within the guard. On success, (c_min, c_max) become the star's new worst angles.
+  // Caps kept flat are apart: only guarded, they do not count in (c_min,
+  // c_max). With `flat` (their worst angles, from star_quality), a move may
+  // instead improve them, if the other elements stay within polishing's
+  // thresholds or, where worse, no worse than they are: a flat cap, the
+  // worst of its star, would otherwise let its neighbours fall to its level.
   bool improves_star(std::uint32_t v, const Vec3& y, bool largest, double& c_min, double& c_max,
-                     std::uint32_t* failed = nullptr) const
+                     std::uint32_t* failed = nullptr, double* flat = nullptr) const
   {
-    double a, b;
-    const bool ok = largest ? star_quality(v, y, a, b, true, std::nextafter(c_min, 2.0), std::nextafter(c_max, 2.0), failed)
-                            : star_quality(v, y, a, b, true, c_min, (std::min)(c_max, worst_.cos_max_angle), failed);
-    if(!ok || (largest && !(b > c_max))) return false;
+    double beat_min = largest ? std::nextafter(c_min, 2.0) : c_min;
+    double keep_max = largest ? std::nextafter(c_max, 2.0) : (std::min)(c_max, worst_.cos_max_angle);
+    const bool has_flat = flat && flat[0] > -1;
+    if(has_flat)
+    {
+      double cos_low, cos_high;
+      polish_thresholds(cos_low, cos_high);
+      beat_min = std::nextafter((std::max)(c_min, cos_low), 2.0);
+      keep_max = (std::min)(largest ? c_max : keep_max, cos_high);
+    }
+    double a, b, new_flat[2];
+    if(!star_quality(v, y, a, b, true, beat_min, keep_max, failed, has_flat ? new_flat : nullptr)) return false;
+    const bool others_better = largest ? a <= c_min && b > c_max : a < c_min && b >= (std::min)(c_max, worst_.cos_max_angle);
+    const bool flat_better = has_flat && (largest ? new_flat[1] > flat[1] : new_flat[0] < flat[0]);
+    if(!others_better && !flat_better) return false;
     c_min = a;
     c_max = b;
+    if(has_flat)
+    {
+      flat[0] = new_flat[0];
+      flat[1] = new_flat[1];
+    }
     return true;
   }
 
@@ -1081,10 +1130,16 @@ private:
   // search mostly fail on the same element. The answer does not depend on
   // the order.
   bool star_quality(std::uint32_t v, const Vec3& y, double& c_min, double& c_max, bool guard = false,
-                    double must_beat_min = 2, double must_keep_max = -2, std::uint32_t* failed = nullptr) const
+                    double must_beat_min = 2, double must_keep_max = -2, std::uint32_t* failed = nullptr,
+                    double* flat = nullptr) const
   {
     c_min = -1;
     c_max = 1;
+    if(flat)
+    {
+      flat[0] = -1;
+      flat[1] = 1;
+    }
     const Star_range around = star(v);
     const std::uint32_t size = around.size();
     const std::uint32_t first = failed && *failed < size ? *failed : 0;
@@ -1096,7 +1151,7 @@ private:
       Vec3 p[L];
       gather(e, p);
       p[entry % K] = y;
-      if(!element_passes(e, p, c_min, c_max, guard, must_beat_min, must_keep_max))
+      if(!element_passes(e, p, c_min, c_max, guard, must_beat_min, must_keep_max, flat))
       {
         if(failed) *failed = slot;
         return false;
@@ -1109,19 +1164,29 @@ private:
   // pair_quality: valid, within the guard and the bounds, its worst angles
   // folded into (c_min, c_max).
   bool element_passes(std::size_t e, const Vec3* p, double& c_min, double& c_max, bool guard,
-                      double must_beat_min, double must_keep_max) const
+                      double must_beat_min, double must_keep_max, double* flat = nullptr) const
   {
     if(!valid_at(e, p, Element::signed_measure(p))) return false;
     if(e >= n_energy_) return true;
     double a, b;
     Element::angle_cosine_extremes(p, a, b);
-    if(!(a < must_beat_min) || b < must_keep_max) return false;
-    if(guard)
+    const bool kept_flat = is_kept_flat(e);
+    if(!kept_flat && (!(a < must_beat_min) || b < must_keep_max)) return false;
+    if(guard || kept_flat)
     {
       // The guard on the angles just computed (violates_guard would compute them again).
       double bound_min, bound_max;
       guard_bounds(e, bound_min, bound_max);
       if(a > bound_min || b < bound_max) return false;
+    }
+    if(kept_flat)
+    {
+      if(flat)
+      {
+        flat[0] = (std::max)(flat[0], a);
+        flat[1] = (std::min)(flat[1], b);
+      }
+      return true;
     }
     c_min = (std::max)(c_min, a);
     c_max = (std::min)(c_max, b);
@@ -1252,6 +1317,7 @@ private:
   // free vertex: 4.61 / 173.17 -> 6.41 / 165.89.) True if a vertex moved.
   bool polish_extremes()
   {
+    polishing_extremes_ = true;
     bool moved = false;
     for(int kind = 0; kind < 2; ++kind)
     {
@@ -1313,6 +1379,7 @@ private:
       }
     }
     release_stars();
+    polishing_extremes_ = false;
     return moved;
   }
 
@@ -1620,8 +1687,8 @@ private:
   // True if v moved.
   bool polish_vertex(std::uint32_t v, bool largest)
   {
-    double c_min, c_max;
-    if(!star_quality(v, x_[v], c_min, c_max)) return false;
+    double c_min, c_max, flat[2];
+    if(!star_quality(v, x_[v], c_min, c_max, false, 2, -2, nullptr, flat)) return false;
     const bool on_geometry = boundary_ && boundary_->on_geometry[v];
     std::uint32_t failed = 0; // where the last trial failed in v's star
     // Moves v to y (a boundary vertex goes back onto its geometry first) if
@@ -1629,7 +1696,7 @@ private:
     auto try_move = [&](Vec3 y) {
       Vec3 frame = on_geometry ? boundary_->frames[v] : Vec3{0, 0, 0};
       if(on_geometry) y = boundary_->project(v, y, frame);
-      if(y == x_[v] || !improves_star(v, y, largest, c_min, c_max, &failed)) return false;
+      if(y == x_[v] || !improves_star(v, y, largest, c_min, c_max, &failed, flat)) return false;
       x_[v] = y;
       if(on_geometry)
       {
@@ -1646,7 +1713,7 @@ private:
       for(std::uint32_t entry : star(v))
       {
         const std::size_t e = entry / K;
-        if(e >= n_energy_) continue;
+        if(e >= n_energy_ || is_kept_flat(e)) continue;
         Vec3 p[L];
         gather(e, p);
         Element::add_powered_vertex_derivatives(p, int(entry % K), opt_.mu, ideal_size(e), 8.0,
@@ -1682,7 +1749,7 @@ private:
       {
         Vec3 y = from + radius * directions[k], frame = from_frame;
         if(on_geometry) y = boundary_->project(v, y, frame);
-        if(y == from || !improves_star(v, y, largest, c_min, c_max, &failed)) continue;
+        if(y == from || !improves_star(v, y, largest, c_min, c_max, &failed, flat)) continue;
         best = y;
         best_frame = frame;
       }
@@ -1811,6 +1878,10 @@ private:
   std::vector<std::uint64_t> star_listed_; // one bit per vertex: has a star
   std::vector<std::uint32_t> star_rank_;   // listed vertices before each 64-bit word
   std::size_t peak_star_bytes_ = 0; // their largest footprint in this run, for working_memory_bytes()
+  // While the run's end polishes the worst elements, caps kept flat are
+  // elements like any other: one of them may be the worst, and moving a
+  // vertex in its plane towards the opposite edge raises its smallest angle.
+  bool polishing_extremes_ = false;
   std::vector<std::uint8_t> is_cap_;       // per energy element, when the boundary has caps
   std::vector<double> cap_cos_;            // each cap's own (cos of min angle, cos of max angle)
 

@@ -714,6 +714,49 @@ static void test_sliding_boundary_on_a_cube()
             q_slide.min_dihedral_angle, q_slide.max_dihedral_angle);
 }
 
+// A flat cap on a plane face: on a 4 x 4 x 4 lattice, the tetrahedron of a
+// square of the top face (its diagonal b-d lifted by 1e-6 above the
+// lattice's a-c, so that it is positive) turns the square's two triangles
+// inside. Sliding keeps its four vertices on the plane, so the front end
+// hands it to the kernel as a cap kept flat; with the guard and without it,
+// the cap keeps at least its own smallest angle and no tetrahedron is
+// inverted.
+static void test_flat_cap_on_a_plane_face()
+{
+  for(bool guard : {true, false})
+  {
+    const int n = 4;
+    Lattice m = jittered_lattice(n, 0.3);
+    auto id = [n](int i, int j, int k) { return (i * (n + 1) + j) * (n + 1) + k; };
+    const int a = id(1, 1, n), b = id(2, 1, n), c = id(2, 2, n), d = id(1, 2, n);
+    m.points[d][2] += 1e-6;
+    std::array<int, 4> cap{a, b, c, d};
+    auto cap_points = [&](const Lattice& l, Vec3* x) {
+      for(int k = 0; k < 4; ++k) x[k] = l.points[cap[k]];
+    };
+    Vec3 x[4];
+    cap_points(m, x);
+    if(Tetrahedron_element::signed_measure(x) < 0) std::swap(cap[2], cap[3]);
+    m.tets.push_back(cap);
+    CHECK(count_invalid(m) == 0);
+    cap_points(m, x);
+    const double before = smallest_dihedral_angle(x);
+    const VMO::Optimization_result r = VMO::optimize_tetrahedral_mesh(
+      m.points, m.tets, VMO::parameters::fixed_boundary(false).worst_element_guard(guard).number_of_iterations(10));
+    CHECK_MSG(r.caps_kept_flat == 1, "guard %d: %zu caps kept flat", int(guard), r.caps_kept_flat);
+    CHECK(count_invalid(m) == 0);
+    cap_points(m, x);
+    const double after = smallest_dihedral_angle(x);
+    CHECK_MSG(after >= before, "guard %d: the flat cap's smallest angle %.3g -> %.3g degrees", int(guard),
+              before * 180 / 3.14159265358979323846, after * 180 / 3.14159265358979323846);
+    // On the input surface, which is the plane z = n but for the faces at d.
+    CHECK(r.max_distance_to_input_boundary < 1e-12);
+    bool near_plane = true;
+    for(int v : cap) near_plane = near_plane && std::abs(m.points[v][2] - n) <= 1.5e-6;
+    CHECK(near_plane);
+  }
+}
+
 // The edge polishing moves as a whole: a sliver's diagonal, an edge at a
 // cap's apex, the edge opposite a triangle's obtuse angle.
 static void test_largest_angle_edge()
@@ -1719,6 +1762,7 @@ int main()
   test_boundary_classes_on_a_cone();
   test_corner_of_a_detected_crease();
   test_caps_kept_flat();
+  test_flat_cap_on_a_plane_face();
   test_volume_budget_shared_again();
   test_volume_budget_weights();
   test_volume_budget_commits_the_move_taken();

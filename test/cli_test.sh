@@ -243,6 +243,20 @@ cmp -s cube.mesh cube.orig && ok || bad "the input was modified by a failed run"
 if [ -n "$data" ] && [ -f "$data/meshes/hand.off" ]; then
   if "$vmo" mesh "$data/meshes/hand.off" -o hand.mesh --size 0.1 > out.txt 2> err.txt && "$vmo" quality hand.mesh > /dev/null; then ok; else bad "mesh: $(cat err.txt)"; fi
   if "$vmo" mesh "$data/meshes/hand.off" -o hand-tetgen.mesh --size 0.1 --tetgen > out.txt 2> err.txt && "$vmo" quality hand-tetgen.mesh > /dev/null; then ok; else bad "mesh --tetgen: $(cat err.txt)"; fi
+  # Two overlapping cubes in one closed surface: TetGen would throw, then
+  # crash while freeing its memory; vmo mesh refuses the surface first.
+  python3 - <<'PY'
+cube = [(x, y, z) for x in (0, 1) for y in (0, 1) for z in (0, 1)]
+quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+with open("crossing.off", "w") as f:
+    f.write("OFF\n16 24 0\n")
+    for shift in (0, 0.5):
+        for p in cube: f.write("%g %g %g\n" % tuple(c + shift for c in p))
+    for base in (0, 8):
+        for a, b, c, d in quads: f.write("3 %d %d %d\n3 %d %d %d\n" % (a + base, b + base, c + base, a + base, c + base, d + base))
+PY
+  expect_fail "mesh --tetgen, self-intersecting surface" 1 "crossing.off: the surface intersects itself" "$vmo" mesh crossing.off -o crossing.mesh --tetgen
+  [ ! -e crossing.mesh ] && ok || bad "mesh --tetgen wrote an output for a self-intersecting surface"
   if "$vmo" optimize hand.mesh -o hand-opt.mesh > /dev/null 2> err.txt; then ok; else bad "optimize hand: $(cat err.txt)"; fi
   # The demo's mesh (about 10K tetrahedra): the same output on 1 and 2
   # threads, with projection, the volume budget and polishing's joint and

@@ -21,6 +21,7 @@
 #include <CGAL/Polygon_mesh_processing/bbox.h>
 #include <CGAL/Polygon_mesh_processing/border.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
 #include <CGAL/Polyhedral_mesh_domain_3.h>
 #include <CGAL/Polyhedral_mesh_domain_with_features_3.h>
@@ -170,8 +171,17 @@ inline Medit_mesh raw_mesh_3_with_features(const Surface& sm, double size)
 /// TetGen's quality mesh (radius-edge bound 1.4, volume bound from `size`).
 /// With `keep_surface` (TetGen's Y switch) the surface triangles are kept as
 /// they are; without, TetGen refines them too (for a cube given by 12 triangles).
-inline Medit_mesh tetgen_mesh(const Surface& sm, double size, bool keep_surface = true)
+/// `name` starts the error messages.
+inline Medit_mesh tetgen_mesh(const Surface& sm, double size, bool keep_surface = true,
+                              const std::string& name = "the surface")
 {
+  // TetGen 1.5 throws on a self-intersecting surface, then crashes freeing
+  // its memory while the exception unwinds: refuse such a surface first.
+  std::vector<std::pair<Surface::Face_index, Surface::Face_index>> crossing;
+  CGAL::Polygon_mesh_processing::self_intersections(sm, std::back_inserter(crossing));
+  if(!crossing.empty())
+    throw File_error(name + ": the surface intersects itself (" + std::to_string(crossing.size()) +
+                     " pairs of triangles); TetGen cannot mesh it (vmo mesh without --tetgen uses Mesh_3)");
   tetgenio in, out;
   in.firstnumber = 0;
   in.numberofpoints = int(sm.number_of_vertices());
@@ -213,7 +223,7 @@ inline Medit_mesh tetgen_mesh(const Surface& sm, double size, bool keep_surface 
   std::vector<char> sw(switches.begin(), switches.end());
   sw.push_back('\0');
   try { tetrahedralize(sw.data(), &in, &out); }
-  catch(...) { throw File_error("TetGen failed on this surface (self-intersecting or not watertight?)"); }
+  catch(...) { throw File_error(name + ": TetGen failed on this surface (not watertight?)"); }
   Medit_mesh m;
   for(int v = 0; v < out.numberofpoints; ++v)
   {

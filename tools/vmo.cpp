@@ -622,7 +622,7 @@ Medit_mesh generate(const std::string& surface_file, double size, bool tetgen, b
   if(tetgen)
   {
 #ifdef VMO_WITH_TETGEN
-    m = vmo_tools::tetgen_mesh(sm, size);
+    m = vmo_tools::tetgen_mesh(sm, size, true, surface_file);
 #else
     throw Usage_error("this vmo was built without TetGen");
 #endif

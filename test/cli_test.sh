@@ -425,6 +425,11 @@ assert moved
 PY
 expect_fail "quad face" 1 "quad.off:7: face 0 has 4 vertices" "$vmo" optimize quad.off -o o.off
 expect_fail "non-manifold surface" 1 "is shared by 3 triangles" "$vmo" optimize fin.off -o o.off
+# A face turned the wrong way: the file and the line of the first face named.
+printf 'OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 2 1 3\n3 0 3 2\n' > flip.off
+expect_fail "inconsistent orientation (OFF)" 1 "flip.off:7: triangles 0 and 2 traverse edge (1, 2) in the same direction" "$vmo" optimize flip.off -o o.off
+printf 'MeshVersionFormatted 1\nDimension 3\nVertices\n4\n0 0 0 0\n1 0 0 0\n0 1 0 0\n0 0 1 0\nTriangles\n4\n1 3 2 1\n1 2 4 1\n3 2 4 1\n1 4 3 1\nEnd\n' > flip.mesh
+expect_fail "inconsistent orientation (MEDIT, numbered from 1)" 1 "flip.mesh:11: triangles 1 and 3 traverse edge (2, 3) in the same direction" "$vmo" optimize flip.mesh -o o.mesh
 printf 'OFF\n3 1 0\n0 0 0\n1 0\n' > cut.off
 expect_fail "truncated OFF" 1 "cut.off:4: vertex 1 has 2 numbers" "$vmo" optimize cut.off -o o.off
 # Text surfaces: the line of the problem (a strict scan of our own; CGAL's readers only fail).

@@ -49,6 +49,17 @@ struct Surface_input
   CGAL::Variational_mesh_optimization::IO::Medit_mesh mesh; // when medit
 };
 
+// Whether the surface is one the optimizer refuses (not manifold, not
+// consistently oriented, a degenerate triangle), found while the file's
+// lines are known.
+inline bool has_defect(const Surface_input& in, CGAL::Variational_mesh_optimization::internal::Surface_defect& defect)
+{
+  std::vector<std::array<std::uint32_t, 3>> faces(in.triangles.size());
+  for(std::size_t f = 0; f < faces.size(); ++f)
+    for(int k = 0; k < 3; ++k) faces[f][k] = std::uint32_t(in.triangles[f][k]);
+  return CGAL::Variational_mesh_optimization::internal::find_surface_defect(in.points.size(), faces, defect);
+}
+
 inline Surface_input read_surface_input(const std::string& file)
 {
   using CGAL::Variational_mesh_optimization::IO::File_error;
@@ -60,6 +71,12 @@ inline Surface_input read_surface_input(const std::string& file)
     if(in.mesh.triangles.empty()) throw File_error(file + ": the mesh has neither tetrahedra nor triangles");
     in.points = in.mesh.vertices;
     for(const auto& t : in.mesh.triangles) in.triangles.push_back({std::size_t(t[0]), std::size_t(t[1]), std::size_t(t[2])});
+    CGAL::Variational_mesh_optimization::internal::Surface_defect defect;
+    if(has_defect(in, defect)) // MEDIT numbers from 1
+    {
+      const std::size_t line = defect.face < in.mesh.triangle_lines.size() ? std::size_t(in.mesh.triangle_lines[defect.face]) : 0;
+      throw File_error(file + ":" + (line > 0 ? std::to_string(line) + ":" : "") + " " + defect.message(1));
+    }
     return in;
   }
   std::vector<std::vector<std::size_t>> polygons;
@@ -103,6 +120,9 @@ inline Surface_input read_surface_input(const std::string& file)
                                  " but there are " + std::to_string(points.size()) + " vertices");
     in.triangles.push_back({polygons[f][0], polygons[f][1], polygons[f][2]});
   }
+  CGAL::Variational_mesh_optimization::internal::Surface_defect defect;
+  // Numbered as the file numbers its vertices: OBJ from 1, OFF (and the binary formats) from 0.
+  if(has_defect(in, defect)) throw located(true, defect.face, defect.message(lower_extension(file) == "obj" ? 1 : 0));
   return in;
 }
 

@@ -26,17 +26,49 @@ namespace CGAL {
 namespace Variational_mesh_optimization {
 namespace internal {
 
-// Refuses what the optimizer cannot smooth sensibly: a face with a repeated
-// vertex, an edge of more than two faces, two faces that traverse their
-// shared edge the same way (inconsistent orientation), and a vertex whose
-// faces form more than one fan (a pinch). The message names the first culprit.
-inline void check_triangle_surface(std::size_t number_of_points, const std::vector<std::array<std::uint32_t, 3>>& faces)
+// What the optimizer cannot smooth sensibly: a face with a repeated vertex,
+// an edge of more than two faces, two faces that traverse their shared edge
+// the same way (inconsistent orientation), and a vertex whose faces form
+// more than one fan (a pinch). The first culprit, by its indices, so a
+// reader of a file can name its line.
+struct Surface_defect
+{
+  enum Kind { REPEATED_VERTEX, EDGE_OF_MANY_FACES, INCONSISTENT_ORIENTATION, PINCHED_VERTEX } kind = REPEATED_VERTEX;
+  std::size_t face = 0, other_face = 0; // the faces named (the first one located)
+  std::size_t a = 0, b = 0;             // the edge, or (a) the vertex
+  std::size_t faces_on_edge = 0;
+
+  // The message, numbering faces and vertices from `first` (0, or 1 for MEDIT).
+  std::string message(std::size_t first = 0) const
+  {
+    auto n = [first](std::size_t i) { return std::to_string(i + first); };
+    switch(kind)
+    {
+    case REPEATED_VERTEX: return "triangle " + n(face) + " repeats a vertex";
+    case EDGE_OF_MANY_FACES:
+      return "edge (" + n(a) + ", " + n(b) + ") is shared by " + std::to_string(faces_on_edge) +
+             " triangles: the surface is not manifold";
+    case INCONSISTENT_ORIENTATION:
+      return "triangles " + n(face) + " and " + n(other_face) + " traverse edge (" + n(a) + ", " + n(b) +
+             ") in the same direction: the surface is not consistently oriented";
+    default: return "vertex " + n(a) + " joins several fans of triangles: the surface is not manifold there";
+    }
+  }
+};
+
+// False if the surface has none of those defects; else the first in `defect`.
+inline bool find_surface_defect(std::size_t number_of_points, const std::vector<std::array<std::uint32_t, 3>>& faces,
+                                Surface_defect& defect)
 {
   for(std::size_t f = 0; f < faces.size(); ++f)
   {
     const auto& t = faces[f];
     if(t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
-      throw std::invalid_argument("triangle " + std::to_string(f) + " repeats a vertex");
+    {
+      defect.kind = Surface_defect::REPEATED_VERTEX;
+      defect.face = f;
+      return true;
+    }
   }
   const std::vector<Edge_use> uses = sorted_edge_uses(number_of_points, faces);
   auto forward = [&](const Edge_use& u) { // whether u's face runs from a to b
@@ -62,16 +94,24 @@ inline void check_triangle_surface(std::size_t number_of_points, const std::vect
     std::size_t j = i + 1;
     while(j < uses.size() && uses[j].a == uses[i].a && uses[j].b == uses[i].b) ++j;
     const std::uint32_t a = uses[i].a, b = uses[i].b;
+    defect.a = a;
+    defect.b = b;
+    defect.face = uses[i].face;
     if(j - i > 2)
-      throw std::invalid_argument("edge (" + std::to_string(a) + ", " + std::to_string(b) + ") is shared by " +
-                                  std::to_string(j - i) + " triangles: the surface is not manifold");
+    {
+      defect.kind = Surface_defect::EDGE_OF_MANY_FACES;
+      defect.faces_on_edge = j - i;
+      return true;
+    }
     if(j - i == 2)
     {
       const std::uint32_t f = uses[i].face, g = uses[i + 1].face;
       if(forward(uses[i]) == forward(uses[i + 1]))
-        throw std::invalid_argument("triangles " + std::to_string(f) + " and " + std::to_string(g) + " traverse edge (" +
-                                    std::to_string(a) + ", " + std::to_string(b) +
-                                    ") in the same direction: the surface is not consistently oriented");
+      {
+        defect.kind = Surface_defect::INCONSISTENT_ORIENTATION;
+        defect.other_face = g;
+        return true;
+      }
       for(std::uint32_t v : {a, b}) parent[find(corner_of(f, v))] = find(corner_of(g, v));
     }
     i = j;
@@ -83,9 +123,21 @@ inline void check_triangle_surface(std::size_t number_of_points, const std::vect
       const std::uint32_t v = faces[f][i], r = find(std::uint32_t(3 * f + i));
       if(fan[v] == UINT32_MAX) fan[v] = r;
       else if(fan[v] != r)
-        throw std::invalid_argument("vertex " + std::to_string(v) +
-                                    " joins several fans of triangles: the surface is not manifold there");
+      {
+        defect.kind = Surface_defect::PINCHED_VERTEX;
+        defect.a = v;
+        defect.face = f;
+        return true;
+      }
     }
+  return false;
+}
+
+// Refuses a surface with one of those defects; the message names the first.
+inline void check_triangle_surface(std::size_t number_of_points, const std::vector<std::array<std::uint32_t, 3>>& faces)
+{
+  Surface_defect defect;
+  if(find_surface_defect(number_of_points, faces, defect)) throw std::invalid_argument(defect.message());
 }
 
 } // namespace internal

@@ -44,6 +44,7 @@ struct Medit_mesh
   std::vector<int> edge_references;
   std::vector<std::array<int, 3>> triangles;
   std::vector<int> triangle_references;
+  std::vector<int> triangle_lines; // line of each triangle in the file, for messages
   std::vector<std::array<int, 4>> tetrahedra;
   std::vector<int> tetrahedron_references;
   std::vector<int> tetrahedron_lines; // line of each tetrahedron in the file, for messages
@@ -289,7 +290,7 @@ inline Medit_mesh read_medit(const std::string& file)
       if(!has_vertices) r.fail(token.line, word + " before Vertices");
       const std::size_t nv = m.vertices.size();
       if(k == "edges") read_elements(r, "Edges", nv, m.edges, m.edge_references);
-      if(k == "triangles") read_elements(r, "Triangles", nv, m.triangles, m.triangle_references);
+      if(k == "triangles") read_elements(r, "Triangles", nv, m.triangles, m.triangle_references, &m.triangle_lines);
       if(k == "tetrahedra") read_elements(r, "Tetrahedra", nv, m.tetrahedra, m.tetrahedron_references, &m.tetrahedron_lines);
       m.sections.push_back({word, ""});
     }

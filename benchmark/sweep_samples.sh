@@ -19,25 +19,33 @@ archive=/usr/share/doc/libcgal-dev/data.tar.gz
 [ -f "$archive" ] || { echo "no $archive (install libcgal-demo)"; exit 2; }
 mkdir -p "$work" && cd "$work" || exit 2
 samples="anchor cheese couplingdown cube-meshed pinion_small rotor_small joint tripod bull"
-tar xzf "$archive" $(for m in $samples; do echo "data/meshes/$m.off"; done) || exit 2
+# Closed organic surfaces that do not intersect themselves (TetGen refuses those).
+organic="bear blobby eight femur homer knot1"
+tar xzf "$archive" $(for m in $samples $organic; do echo "data/meshes/$m.off"; done) || exit 2
 data=$work/data/meshes
 failed=0
-for m in $samples; do
+meshes=""
+for m in $samples $organic; do
   [ -f "$data/$m.off" ] || { echo "FAIL $m: $data/$m.off is missing"; failed=1; continue; }
-  for features in "" "--features"; do
-    tag=$m${features:+-f}
-    if ! "$vmo" mesh "$data/$m.off" -o "$tag.mesh" $features > mesh.log 2>&1; then
+  case " $organic " in *" $m "*) second="--tetgen" suffix=-t ;; *) second="--features" suffix=-f ;; esac
+  for generator in "" "$second"; do
+    tag=$m${generator:+$suffix}
+    if ! "$vmo" mesh "$data/$m.off" -o "$tag.mesh" $generator > mesh.log 2>&1; then
       echo "FAIL mesh $tag: $(tail -1 mesh.log)"; failed=1; continue
     fi
-    i=0
-    for opts in "" "--isometric" "--mu 0.3 --iterations 30" "--sizing uniform" "--volume-tolerance 0.0001" \
-                "--surface-tolerance 0.001" "--no-projection" "--fixed-boundary" "--feature-angle 30 --threads 1" \
-                "--time-limit 0.05"; do
-      i=$((i + 1))
-      if ! "$vmo" optimize "$tag.mesh" -o "$tag-$i.mesh" --report "$tag-$i.json" $opts > run.log 2> err.log; then
-        echo "FAIL optimize $tag [$opts]: $(cat err.log)"; failed=1; continue
-      fi
-      python3 - "$tag-$i.json" "$tag" "$opts" <<'PY' || failed=1
+    meshes="$meshes $tag"
+  done
+done
+for tag in $meshes; do
+  i=0
+  for opts in "" "--isometric" "--mu 0.3 --iterations 30" "--sizing uniform" "--volume-tolerance 0.0001" \
+              "--surface-tolerance 0.001" "--no-projection" "--fixed-boundary" "--feature-angle 30 --threads 1" \
+              "--time-limit 0.05"; do
+    i=$((i + 1))
+    if ! "$vmo" optimize "$tag.mesh" -o "$tag-$i.mesh" --report "$tag-$i.json" $opts > run.log 2> err.log; then
+      echo "FAIL optimize $tag [$opts]: $(cat err.log)"; failed=1; continue
+    fi
+    python3 - "$tag-$i.json" "$tag" "$opts" <<'PY' || failed=1
 import json, sys
 r = json.load(open(sys.argv[1])); tag, opts = sys.argv[2], sys.argv[3]
 b, a = r["before"], r["after"]
@@ -56,8 +64,7 @@ print("%-16s %-32s %6.2f / %6.2f -> %6.2f / %6.2f  under 10: %4d -> %4d  volume 
 for p in problems: print("FAIL %s [%s]: %s" % (tag, opts, p))
 sys.exit(1 if problems else 0)
 PY
-      "$vmo" quality "$tag-$i.mesh" > /dev/null 2> q.log || { echo "FAIL quality $tag [$opts]: $(cat q.log)"; failed=1; }
-    done
+    "$vmo" quality "$tag-$i.mesh" > /dev/null 2> q.log || { echo "FAIL quality $tag [$opts]: $(cat q.log)"; failed=1; }
   done
 done
 [ $failed -eq 0 ] && echo "all runs kept the invariants" || echo "some runs FAILED"

@@ -257,6 +257,10 @@ with open("crossing.off", "w") as f:
 PY
   expect_fail "mesh --tetgen, self-intersecting surface" 1 "crossing.off: the surface intersects itself" "$vmo" mesh crossing.off -o crossing.mesh --tetgen
   [ ! -e crossing.mesh ] && ok || bad "mesh --tetgen wrote an output for a self-intersecting surface"
+  # Mesh_3 meshes it, with a warning.
+  if "$vmo" mesh crossing.off -o crossing.mesh --size 0.2 > out.txt 2> err.txt &&
+     grep -qF "warning: crossing.off: the surface intersects itself" err.txt; then ok
+  else bad "mesh of a self-intersecting surface: no warning or failed: $(cat err.txt)"; fi
   if "$vmo" optimize hand.mesh -o hand-opt.mesh > /dev/null 2> err.txt; then ok; else bad "optimize hand: $(cat err.txt)"; fi
   # The demo's mesh (about 10K tetrahedra): the same output on 1 and 2
   # threads, with projection, the volume budget and polishing's joint and

@@ -101,6 +101,15 @@ inline Surface read_closed_surface(const std::string& file, bool close_holes = f
   return sm;
 }
 
+/// The number of pairs of triangles of the surface that intersect (other
+/// than along the edges and vertices they share).
+inline std::size_t self_intersections(const Surface& sm)
+{
+  std::vector<std::pair<Surface::Face_index, Surface::Face_index>> crossing;
+  CGAL::Polygon_mesh_processing::self_intersections(sm, std::back_inserter(crossing));
+  return crossing.size();
+}
+
 inline double bounding_box_diagonal(const Surface& sm)
 {
   const CGAL::Bbox_3 b = CGAL::Polygon_mesh_processing::bbox(sm);
@@ -177,10 +186,8 @@ inline Medit_mesh tetgen_mesh(const Surface& sm, double size, bool keep_surface 
 {
   // TetGen 1.5 throws on a self-intersecting surface, then crashes freeing
   // its memory while the exception unwinds: refuse such a surface first.
-  std::vector<std::pair<Surface::Face_index, Surface::Face_index>> crossing;
-  CGAL::Polygon_mesh_processing::self_intersections(sm, std::back_inserter(crossing));
-  if(!crossing.empty())
-    throw File_error(name + ": the surface intersects itself (" + std::to_string(crossing.size()) +
+  if(const std::size_t crossing = self_intersections(sm))
+    throw File_error(name + ": the surface intersects itself (" + std::to_string(crossing) +
                      " pairs of triangles); TetGen cannot mesh it (vmo mesh without --tetgen uses Mesh_3)");
   tetgenio in, out;
   in.firstnumber = 0;

@@ -38,7 +38,7 @@ struct Surface_defect
   std::size_t a = 0, b = 0;             // the edge, or (a) the vertex
   std::size_t faces_on_edge = 0;
 
-  // The message, numbering faces and vertices from `first` (0, or 1 for MEDIT).
+  // The message, numbering faces and vertices from `first` (0, or 1 as MEDIT and OBJ do).
   std::string message(std::size_t first = 0) const
   {
     auto n = [first](std::size_t i) { return std::to_string(i + first); };

@@ -257,7 +257,10 @@ with open("crossing.off", "w") as f:
 PY
   expect_fail "mesh --tetgen, self-intersecting surface" 1 "crossing.off: the surface intersects itself" "$vmo" mesh crossing.off -o crossing.mesh --tetgen
   [ ! -e crossing.mesh ] && ok || bad "mesh --tetgen wrote an output for a self-intersecting surface"
-  # Mesh_3 meshes it, with a warning.
+  # A degenerate triangle (its vertices collinear) in a closed surface.
+  printf 'OFF\n5 6 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n0.5 0 0\n3 0 2 4\n3 4 2 1\n3 0 1 3\n3 1 0 4\n3 0 3 2\n3 1 2 3\n' > degenerate.off
+  expect_fail "mesh --tetgen, degenerate triangle" 1 "degenerate.off: the surface has 1 degenerate triangle (collinear vertices)" "$vmo" mesh degenerate.off -o degenerate.mesh --tetgen
+  # Mesh_3 meshes a self-intersecting surface, with a warning.
   if "$vmo" mesh crossing.off -o crossing.mesh --size 0.2 > out.txt 2> err.txt &&
      grep -qF "warning: crossing.off: the surface intersects itself" err.txt; then ok
   else bad "mesh of a self-intersecting surface: no warning or failed: $(cat err.txt)"; fi

@@ -22,6 +22,7 @@
 #include <CGAL/Polygon_mesh_processing/border.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Polygon_mesh_processing/shape_predicates.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
 #include <CGAL/Polyhedral_mesh_domain_3.h>
 #include <CGAL/Polyhedral_mesh_domain_with_features_3.h>
@@ -99,6 +100,14 @@ inline Surface read_closed_surface(const std::string& file, bool close_holes = f
   if(!CGAL::is_closed(sm))
     throw File_error(file + ": the surface is not closed (it has border edges; vmo mesh --fill-holes closes them)");
   return sm;
+}
+
+/// The number of triangles of the surface whose vertices are collinear.
+inline std::size_t degenerate_triangles(const Surface& sm)
+{
+  std::size_t n = 0;
+  for(auto f : sm.faces()) n += CGAL::Polygon_mesh_processing::is_degenerate_triangle_face(f, sm) ? 1 : 0;
+  return n;
 }
 
 /// The number of pairs of triangles of the surface that intersect (other
@@ -186,9 +195,12 @@ inline Medit_mesh tetgen_mesh(const Surface& sm, double size, bool keep_surface 
 {
   // TetGen 1.5 throws on a self-intersecting surface, then crashes freeing
   // its memory while the exception unwinds: refuse such a surface first.
+  if(const std::size_t flat = degenerate_triangles(sm))
+    throw File_error(name + ": the surface has " + std::to_string(flat) + (flat == 1 ? " degenerate triangle" : " degenerate triangles") +
+                     " (collinear vertices); TetGen cannot mesh it (vmo mesh without --tetgen uses Mesh_3)");
   if(const std::size_t crossing = self_intersections(sm))
     throw File_error(name + ": the surface intersects itself (" + std::to_string(crossing) +
-                     " pairs of triangles); TetGen cannot mesh it (vmo mesh without --tetgen uses Mesh_3)");
+                     (crossing == 1 ? " pair of triangles" : " pairs of triangles") + "); TetGen cannot mesh it (vmo mesh without --tetgen uses Mesh_3)");
   tetgenio in, out;
   in.firstnumber = 0;
   in.numberofpoints = int(sm.number_of_vertices());

@@ -632,8 +632,8 @@ Medit_mesh generate(const std::string& surface_file, double size, bool tetgen, b
     // Mesh_3 meshes it, but which side of the surface is inside is then
     // ambiguous where it crosses itself.
     if(const std::size_t crossing = vmo_tools::self_intersections(sm))
-      std::fprintf(stderr, "vmo mesh: warning: %s: the surface intersects itself (%zu pairs of triangles); "
-                           "the domain is ambiguous there\n", surface_file.c_str(), crossing);
+      std::fprintf(stderr, "vmo mesh: warning: %s: the surface intersects itself (%zu %s); the domain is ambiguous there\n",
+                   surface_file.c_str(), crossing, crossing == 1 ? "pair of triangles" : "pairs of triangles");
     m = features ? vmo_tools::raw_mesh_3_with_features(sm, size) : vmo_tools::raw_mesh_3(sm, size);
   }
   if(m.tetrahedra.empty()) throw File_error(surface_file + ": meshing produced no tetrahedra (is the surface closed and consistently oriented?)");

@@ -223,6 +223,32 @@ static void test_bad_input_is_rejected()
   pinch.add_face(o, p1, p2);
   pinch.add_face(o, p3, p4);
   CHECK(message(pinch).find("several fans") != std::string::npos);
+
+  // The array check names its first culprit by indices (vmo turns the face
+  // into a file line), numbered from 0 or, for MEDIT and OBJ, from 1.
+  using VMO::internal::Surface_defect;
+  using Faces = std::vector<std::array<std::uint32_t, 3>>;
+  auto defect_of = [](std::size_t n, const Faces& faces, Surface_defect& found) {
+    return VMO::internal::find_surface_defect(n, faces, found);
+  };
+  Surface_defect defect;
+  const Faces tetrahedron = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  CHECK(!defect_of(4, tetrahedron, defect));
+  CHECK(defect_of(4, {{0, 2, 1}, {0, 0, 3}}, defect) && defect.kind == Surface_defect::REPEATED_VERTEX &&
+        defect.face == 1);
+  Faces flipped = tetrahedron;
+  flipped[2] = {0, 2, 3}; // now runs 0 -> 2 along edge (0, 2), as face 0 does
+  CHECK(defect_of(4, flipped, defect) && defect.kind == Surface_defect::INCONSISTENT_ORIENTATION &&
+        defect.a == 0 && defect.b == 2 &&
+        ((defect.face == 0 && defect.other_face == 2) || (defect.face == 2 && defect.other_face == 0)));
+  CHECK(defect.message(1).find("edge (1, 3)") != std::string::npos);
+  const Faces fin = {{0, 1, 2}, {1, 0, 3}, {0, 1, 4}}; // edge (0, 1) on three faces
+  CHECK(defect_of(5, fin, defect) && defect.kind == Surface_defect::EDGE_OF_MANY_FACES && defect.a == 0 &&
+        defect.b == 1 && defect.faces_on_edge == 3);
+  const Faces bow_tie = {{0, 1, 2}, {0, 3, 4}}; // vertex 0 between two fans
+  CHECK(defect_of(5, bow_tie, defect) && defect.kind == Surface_defect::PINCHED_VERTEX && defect.a == 0 &&
+        defect.face == 1);
+  CHECK(defect.message(0) == "vertex 0 joins several fans of triangles: the surface is not manifold there");
 }
 
 int main(int argc, char** argv)

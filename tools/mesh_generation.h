@@ -193,14 +193,16 @@ inline Medit_mesh raw_mesh_3_with_features(const Surface& sm, double size)
 inline Medit_mesh tetgen_mesh(const Surface& sm, double size, bool keep_surface = true,
                               const std::string& name = "the surface")
 {
-  // TetGen 1.5 throws on a self-intersecting surface, then crashes freeing
-  // its memory while the exception unwinds: refuse such a surface first.
+  // TetGen 1.5 throws on a degenerate triangle or a self-intersecting
+  // surface, then crashes freeing its memory while the exception unwinds:
+  // refuse such a surface first.
+  const std::string instead = "; TetGen cannot mesh it (vmo mesh without --tetgen uses Mesh_3)";
   if(const std::size_t flat = degenerate_triangles(sm))
-    throw File_error(name + ": the surface has " + std::to_string(flat) + (flat == 1 ? " degenerate triangle" : " degenerate triangles") +
-                     " (collinear vertices); TetGen cannot mesh it (vmo mesh without --tetgen uses Mesh_3)");
+    throw File_error(name + ": the surface has " + std::to_string(flat) +
+                     (flat == 1 ? " degenerate triangle" : " degenerate triangles") + " (collinear vertices)" + instead);
   if(const std::size_t crossing = self_intersections(sm))
     throw File_error(name + ": the surface intersects itself (" + std::to_string(crossing) +
-                     (crossing == 1 ? " pair of triangles" : " pairs of triangles") + "); TetGen cannot mesh it (vmo mesh without --tetgen uses Mesh_3)");
+                     (crossing == 1 ? " pair of triangles)" : " pairs of triangles)") + instead);
   tetgenio in, out;
   in.firstnumber = 0;
   in.numberofpoints = int(sm.number_of_vertices());

@@ -49,9 +49,9 @@ struct Surface_input
   CGAL::Variational_mesh_optimization::IO::Medit_mesh mesh; // when medit
 };
 
-// Whether the surface is one the optimizer refuses (not manifold, not
-// consistently oriented, a degenerate triangle), found while the file's
-// lines are known.
+// Whether the surface is one the optimizer refuses (a triangle with a
+// repeated vertex, not manifold, not consistently oriented): the optimizer
+// checks again, but only here are the file's lines known.
 inline bool has_defect(const Surface_input& in, CGAL::Variational_mesh_optimization::internal::Surface_defect& defect)
 {
   std::vector<std::array<std::uint32_t, 3>> faces(in.triangles.size());

@@ -260,6 +260,13 @@ PY
   # A degenerate triangle (its vertices collinear) in a closed surface.
   printf 'OFF\n5 6 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n0.5 0 0\n3 0 2 4\n3 4 2 1\n3 0 1 3\n3 1 0 4\n3 0 3 2\n3 1 2 3\n' > degenerate.off
   expect_fail "mesh --tetgen, degenerate triangle" 1 "degenerate.off: the surface has 1 degenerate triangle (collinear vertices)" "$vmo" mesh degenerate.off -o degenerate.mesh --tetgen
+  # A size far too small for the surface (a unit cube at 1e-4: about 5e12
+  # tetrahedra) is refused at once instead of filling the memory.
+  printf 'OFF\n8 12 0\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n0 0 1\n1 0 1\n0 1 1\n1 1 1\n3 0 2 3\n3 0 3 1\n3 4 5 7\n3 4 7 6\n3 0 1 5\n3 0 5 4\n3 2 6 7\n3 2 7 3\n3 0 4 6\n3 0 6 2\n3 1 3 7\n3 1 7 5\n' > unit-cube.off
+  expect_fail "mesh, size far too small" 2 "--size 0.0001 would make about 4800 billion tetrahedra" "$vmo" mesh unit-cube.off -o tiny.mesh --size 1e-4
+  [ ! -e tiny.mesh ] && ok || bad "mesh with a hopeless size wrote an output"
+  if "$vmo" mesh unit-cube.off -o unit-cube.mesh --size 0.2 > out.txt 2> err.txt && "$vmo" quality unit-cube.mesh > /dev/null; then ok
+  else bad "mesh of the unit cube: $(cat err.txt)"; fi
   # Mesh_3 meshes a self-intersecting surface, with a warning.
   if "$vmo" mesh crossing.off -o crossing.mesh --size 0.2 > out.txt 2> err.txt &&
      grep -qF "warning: crossing.off: the surface intersects itself" err.txt; then ok

@@ -20,6 +20,7 @@
 #include <CGAL/Mesh_triangulation_3.h>
 #include <CGAL/Polygon_mesh_processing/bbox.h>
 #include <CGAL/Polygon_mesh_processing/border.h>
+#include <CGAL/Polygon_mesh_processing/measure.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Polygon_mesh_processing/shape_predicates.h>
@@ -129,6 +130,22 @@ inline double bounding_box_diagonal(const Surface& sm)
 /// The default element size: a thirtieth of the bounding-box diagonal
 /// (about 10K tetrahedra on CGAL's hand sample).
 inline double default_size(const Surface& sm) { return bounding_box_diagonal(sm) / 30; }
+
+/// About how many tetrahedra `vmo mesh` makes of the closed surface `sm` at
+/// element size `size`, from the enclosed volume: a Mesh_3 mesh at these
+/// criteria has about 4.8 V / size^3 of them (measured at about 100K on
+/// CGAL's hand, elephant and fandisk: 4.72, 4.83, 4.81), TetGen's about 1.8
+/// times as many (hand: 8.85). A lower bound at small counts, where the
+/// surface's refinement dominates; for telling a hopeless size in advance.
+inline double expected_tetrahedra(const Surface& sm, double size, bool tetgen)
+{
+  const double volume = std::abs(CGAL::to_double(CGAL::Polygon_mesh_processing::volume(sm)));
+  return (tetgen ? 8.8 : 4.8) * volume / (size * size * size);
+}
+
+/// Peak memory of `vmo mesh` per tetrahedron made, in bytes (Mesh_3 on the
+/// hand: 50 MB for 100K tetrahedra, 1.5 GB for 3.9M).
+constexpr double mesh_bytes_per_tetrahedron = 400;
 
 /// Mesh_3 with its refinement criteria only: no ODT, Lloyd, perturbation or
 /// exudation, so the result is the "raw" mesh optimizers start from.

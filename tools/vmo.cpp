@@ -613,11 +613,58 @@ int run_quality(Arguments args)
   return 0;
 }
 
+// "4800 billion", "5.8 billion", "3.9 million", "12000".
+std::string rounded_count(double n)
+{
+  const double scale = n >= 1e9 ? 1e9 : n >= 1e6 ? 1e6 : 1;
+  const char* unit = n >= 1e9 ? " billion" : n >= 1e6 ? " million" : "";
+  char text[64];
+  std::snprintf(text, sizeof text, n / scale >= 100 ? "%.0f%s" : "%.2g%s", n / scale, unit);
+  return text;
+}
+
+// "3530 GB", "25.3 GB", "1.7 GB".
+std::string gigabytes(double bytes)
+{
+  char text[64];
+  std::snprintf(text, sizeof text, bytes >= 1e11 ? "%.0f GB" : "%.3g GB", bytes / 1e9);
+  return text;
+}
+
+double physical_memory_bytes()
+{
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGESIZE);
+  return pages > 0 && page > 0 ? double(pages) * double(page) : 0;
+}
+
+// A size far too small for the surface (a size meant for a unit-sized model
+// given for one a hundred units across) would have Mesh_3 or TetGen fill the
+// memory for hours: refuse it up front, and say so when a run will be long.
+void check_mesh_size(const std::string& surface_file, double size, double default_size, double expected)
+{
+  const double bytes = expected * vmo_tools::mesh_bytes_per_tetrahedron, memory = physical_memory_bytes();
+  char sizes[160];
+  std::snprintf(sizes, sizeof sizes, "%s's default size is %.3g (its bounding-box diagonal / 30)",
+                surface_file.c_str(), default_size);
+  if(memory > 0 && bytes > memory)
+  {
+    char text[200];
+    std::snprintf(text, sizeof text, "--size %g would make about %s tetrahedra, needing about %s of memory (this machine has %s); ",
+                  size, rounded_count(expected).c_str(), gigabytes(bytes).c_str(), gigabytes(memory).c_str());
+    throw Usage_error(text + std::string(sizes));
+  }
+  if(expected > 2e6)
+    std::fprintf(stderr, "vmo mesh: about %s tetrahedra expected at size %g (about %s of memory); this may take minutes\n",
+                 rounded_count(expected).c_str(), size, gigabytes(bytes).c_str());
+}
+
 Medit_mesh generate(const std::string& surface_file, double size, bool tetgen, bool fill_holes = false,
                     bool features = false)
 {
   const vmo_tools::Surface sm = vmo_tools::read_closed_surface(surface_file, fill_holes);
-  if(size <= 0) size = vmo_tools::default_size(sm);
+  const double default_size = vmo_tools::default_size(sm);
+  if(size <= 0) size = default_size;
+  check_mesh_size(surface_file, size, default_size, vmo_tools::expected_tetrahedra(sm, size, tetgen));
   Medit_mesh m;
   if(tetgen)
   {

@@ -224,6 +224,11 @@ expect_fail "face of three tetrahedra" 1 "is shared by 3 tetrahedra" "$vmo" opti
 printf 'MeshVersionFormatted 2\nDimension 2\nVertices\n0\nEnd\n' > dim2.mesh
 expect_fail "dimension 2" 1 "dim2.mesh:2: dimension 2 is not supported" "$vmo" optimize dim2.mesh -o o.mesh
 printf 'MeshVersionFormatted 2\nDimension 3\nVertices\n1\n0 0 0 0\nEnd\n' > notets.mesh
+# libMeshb's binary format starts with the integer 1 and its version.
+printf '\1\0\0\0\2\0\0\0\3\0\0\0\3\0\0\0' > binary.meshb
+expect_fail "binary MEDIT input" 1 "binary.meshb: a binary MEDIT file (.meshb); only ASCII MEDIT files (.mesh) are read" "$vmo" optimize binary.meshb -o o.mesh
+printf 'MeshVersionFormatted 1\nDimension 3\nVert\0ices\n' > nul.mesh
+expect_fail "NUL byte" 1 "nul.mesh: not a text file (a NUL byte at offset 39)" "$vmo" quality nul.mesh
 expect_fail "no tetrahedra" 1 "notets.mesh: the mesh has no tetrahedra" "$vmo" optimize notets.mesh -o o.mesh
 [ -e o.mesh ] && bad "a failed run left o.mesh" || ok
 ls ./*.tmp.* > /dev/null 2>&1 && bad "a temporary file was left behind" || ok
@@ -237,6 +242,11 @@ expect_fail "bad mu" 2 "--mu must lie in [0, 1]" "$vmo" optimize cube.mesh -o o.
 expect_fail "bad iterations" 2 "option --iterations expects a non-negative integer, got 'x'" "$vmo" optimize cube.mesh -o o.mesh --iterations x
 expect_fail "missing value" 2 "option --report needs a value" "$vmo" optimize cube.mesh -o o.mesh --report
 expect_fail "unknown command" 2 "unknown command 'smooth'" "$vmo" smooth cube.mesh
+# Tetrahedral meshes are written as ASCII MEDIT: a name promising another
+# format is refused before any work, and nothing is written.
+expect_fail "tetrahedral output named .off" 2 "'o.off': tetrahedral meshes are written as ASCII MEDIT files" "$vmo" optimize cube.mesh -o o.off
+expect_fail "binary MEDIT output" 2 "'o.meshb': binary MEDIT files (.meshb) are not written" "$vmo" optimize cube.mesh -o o.meshb
+[ ! -e o.off ] && [ ! -e o.meshb ] && ok || bad "a refused output name was written"
 cmp -s cube.mesh cube.orig && ok || bad "the input was modified by a failed run"
 
 # ---- meshing from a surface

@@ -372,6 +372,18 @@ void check_output_path(const std::string& input, const std::string& output)
     throw Usage_error("the output '" + output + "' would overwrite the input; choose another name");
 }
 
+// Tetrahedral meshes are written as ASCII MEDIT whatever OUT is called:
+// refuse a name that promises another format rather than fill it with MEDIT
+// text. Surfaces take their format from the name, but not binary MEDIT.
+void check_output_format(const std::string& output, bool tetrahedral)
+{
+  const std::string e = vmo_tools::lower_extension(output);
+  if(e == "meshb")
+    throw Usage_error("'" + output + "': binary MEDIT files (.meshb) are not written; name the output .mesh (ASCII MEDIT)");
+  if(tetrahedral && (vmo_tools::is_polygon_file(output) || e == "vtk" || e == "vtu" || e == "msh"))
+    throw Usage_error("'" + output + "': tetrahedral meshes are written as ASCII MEDIT files; name the output .mesh");
+}
+
 double parse_number(const std::string& option, const std::string& value)
 {
   char* end = nullptr;
@@ -554,8 +566,10 @@ int run_optimize(Arguments args)
   if(o.threads > 0)
     threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, o.threads);
 #endif
+  check_output_format(o.output, false);
   Medit_mesh medit;
   if(holds_surface(o.input, medit)) return optimize_surface(o, ::isatty(2));
+  check_output_format(o.output, true);
   Tetrahedral_input in = read_tetrahedral_mesh(o.input, std::move(medit));
   const Optimize_outcome r = optimize_in_place(in.mesh, in.tets, o, ::isatty(2));
   VMO::IO::write_medit_atomically(o.output, in.mesh);
@@ -712,6 +726,7 @@ int run_mesh(Arguments args)
   if(input.empty()) throw Usage_error("missing input surface");
   if(tetgen && features) throw Usage_error("--features works with Mesh_3 only, not with --tetgen");
   check_output_path(input, output);
+  check_output_format(output, true);
   const Medit_mesh m = generate(input, size, tetgen, fill_holes, features);
   VMO::IO::write_medit_atomically(output, m);
   std::printf("%s: %zu vertices, %zu tetrahedra, %zu boundary triangles, %zu feature edges, %zu corners\n",

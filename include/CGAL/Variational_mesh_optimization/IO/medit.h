@@ -248,7 +248,15 @@ inline std::string read_whole_file(const std::string& file)
 inline Medit_mesh read_medit(const std::string& file)
 {
   using namespace internal_medit;
-  Reader r(file, read_whole_file(file));
+  std::string text = read_whole_file(file);
+  // libMeshb's binary files start with the 32-bit integer 1 (their byte order).
+  if(text.size() >= 4 && (text.compare(0, 4, std::string("\1\0\0\0", 4)) == 0 ||
+                          text.compare(0, 4, std::string("\0\0\0\1", 4)) == 0))
+    throw File_error(file + ": a binary MEDIT file (.meshb); only ASCII MEDIT files (.mesh) are read, convert it first");
+  const std::size_t nul = text.find('\0');
+  if(nul != std::string::npos)
+    throw File_error(file + ": not a text file (a NUL byte at offset " + std::to_string(nul) + "); MEDIT files are ASCII");
+  Reader r(file, std::move(text));
   Medit_mesh m;
   bool has_vertices = false, has_dimension = false, ended = false;
   while(!r.done() && !ended)

@@ -277,6 +277,12 @@ PY
   [ ! -e tiny.mesh ] && ok || bad "mesh with a hopeless size wrote an output"
   if "$vmo" mesh unit-cube.off -o unit-cube.mesh --size 0.2 > out.txt 2> err.txt && "$vmo" quality unit-cube.mesh > /dev/null; then ok
   else bad "mesh of the unit cube: $(cat err.txt)"; fi
+  # TetGen refines a surface much coarser than the size (kept, the cube's
+  # 12 triangles left no room for points inside: 6 tetrahedra).
+  if "$vmo" mesh unit-cube.off -o unit-cube-tetgen.mesh --size 0.2 --tetgen > out.txt 2> err.txt &&
+     grep -qF "TetGen refines its triangles" err.txt &&
+     [ "$(awk '/^Tetrahedra/ { getline; print; exit }' unit-cube-tetgen.mesh)" -gt 500 ]; then ok
+  else bad "mesh --tetgen of the coarse unit cube: $(cat out.txt err.txt)"; fi
   # Mesh_3 meshes a self-intersecting surface, with a warning.
   if "$vmo" mesh crossing.off -o crossing.mesh --size 0.2 > out.txt 2> err.txt &&
      grep -qF "warning: crossing.off: the surface intersects itself" err.txt; then ok

@@ -127,6 +127,15 @@ inline double bounding_box_diagonal(const Surface& sm)
                    CGAL::square(b.zmax() - b.zmin()));
 }
 
+/// The mean length of the surface's edges.
+inline double mean_edge_length(const Surface& sm)
+{
+  double sum = 0;
+  for(auto e : sm.edges())
+    sum += std::sqrt(CGAL::to_double(CGAL::squared_distance(sm.point(sm.vertex(e, 0)), sm.point(sm.vertex(e, 1)))));
+  return sm.number_of_edges() ? sum / double(sm.number_of_edges()) : 0;
+}
+
 /// The default element size: a thirtieth of the bounding-box diagonal
 /// (about 10K tetrahedra on CGAL's hand sample).
 inline double default_size(const Surface& sm) { return bounding_box_diagonal(sm) / 30; }

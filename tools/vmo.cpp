@@ -683,7 +683,15 @@ Medit_mesh generate(const std::string& surface_file, double size, bool tetgen, b
   if(tetgen)
   {
 #ifdef VMO_WITH_TETGEN
-    m = vmo_tools::tetgen_mesh(sm, size, true, surface_file);
+    // TetGen keeps the surface's triangles (Y) when they are about the size
+    // asked for; kept, much coarser ones leave it no room for points inside
+    // (a cube of 12 triangles stayed 6 tetrahedra), so it refines them too.
+    const double edge = vmo_tools::mean_edge_length(sm);
+    const bool keep_surface = edge <= 2 * size;
+    if(!keep_surface)
+      std::fprintf(stderr, "vmo mesh: %s: the surface's edges (mean %.3g) are longer than twice the size %.3g; TetGen refines its triangles\n",
+                   surface_file.c_str(), edge, size);
+    m = vmo_tools::tetgen_mesh(sm, size, keep_surface, surface_file);
 #else
     throw Usage_error("this vmo was built without TetGen");
 #endif

@@ -233,6 +233,28 @@ expect_fail "no tetrahedra" 1 "notets.mesh: the mesh has no tetrahedra" "$vmo" o
 [ -e o.mesh ] && bad "a failed run left o.mesh" || ok
 ls ./*.tmp.* > /dev/null 2>&1 && bad "a temporary file was left behind" || ok
 
+# A mixed mesh: the vertices of its other elements (here a hexahedron
+# holding the jittered centre) stay, said on stderr; the section is kept.
+sed 's/^End$/Hexahedra\n1\n14 1 2 3 4 5 6 9 5\nEnd/' cube.mesh > mixed.mesh
+if "$vmo" optimize mixed.mesh -o mixed-out.mesh > out.txt 2> err.txt &&
+   grep -qF "mixed.mesh: the 8 vertices of its Hexahedra stay" err.txt; then ok
+else bad "mixed mesh: $(cat err.txt)"; fi
+python3 - <<'PY' && ok || bad "mixed mesh: a hexahedron's vertex moved, or the section was lost"
+def read(path):
+    t = [w for l in open(path) for w in l.split('#')[0].split()]
+    iv = t.index("Vertices")
+    return t, [[float(x) for x in t[iv + 2 + 4 * i: iv + 5 + 4 * i]] for i in range(int(t[iv + 1]))]
+a, va = read("mixed.mesh")
+b, vb = read("out.mesh")  # the plain cube's run: its centre moved
+c, vc = read("mixed-out.mesh")
+assert va[13] != vb[13]
+assert all(va[v - 1] == vc[v - 1] for v in (14, 1, 2, 3, 4, 5, 6, 9))
+ih = c.index("Hexahedra")
+assert c[ih + 1: ih + 11] == "1 14 1 2 3 4 5 6 9 5".split()
+PY
+sed 's/^End$/Hexahedra\n2\n14 1 2 3 4 5 6 9 5\nEnd/' cube.mesh > mixed-short.mesh
+expect_fail "mixed mesh, short Hexahedra" 1 "mixed-short.mesh: section Hexahedra: expected 2 records of 8 vertex indices and a reference" "$vmo" optimize mixed-short.mesh -o o.mesh
+
 # ---- bad command lines: exit 2
 expect_fail "unknown option" 2 "unknown option '--frobnicate'" "$vmo" optimize cube.mesh -o o.mesh --frobnicate
 expect_fail "missing output" 2 "missing -o OUT" "$vmo" optimize cube.mesh

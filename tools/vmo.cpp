@@ -266,6 +266,21 @@ std::size_t count_caps(const std::vector<std::array<int, 4>>& tets)
   return VMO::internal::cap_elements(t, t.size(), VMO::internal::boundary_faces(t)).size();
 }
 
+// The vertices of elements vmo does not optimize (the hexahedra of a mixed
+// mesh, second-order nodes) stay, or those elements could be turned inside
+// out unseen; says so on stderr.
+void keep_vertices_of_other_elements(const Medit_mesh& mesh, const std::string& file, std::vector<char>& constrained)
+{
+  std::vector<std::string> names;
+  const std::vector<int> kept = VMO::IO::vertices_of_other_elements(mesh, file, &names);
+  if(kept.empty()) return;
+  for(int v : kept) constrained[v] = 1;
+  std::string list;
+  for(std::size_t i = 0; i < names.size(); ++i) list += (i ? (i + 1 == names.size() ? " and " : ", ") : "") + names[i];
+  std::fprintf(stderr, "vmo optimize: %s: the %zu vertices of its %s stay (only tetrahedra and triangles are optimized)\n",
+               file.c_str(), kept.size(), list.c_str());
+}
+
 // Runs the optimizer on an oriented mesh in place; reports quality on all
 // tetrahedra and on those with a vertex off the boundary.
 Optimize_outcome optimize_in_place(Medit_mesh& mesh, const std::vector<std::array<int, 4>>& tets,
@@ -296,6 +311,7 @@ Optimize_outcome optimize_in_place(Medit_mesh& mesh, const std::vector<std::arra
   std::vector<char> constrained(mesh.vertices.size(), 0);
   for(int v : mesh.corners) constrained[v] = 1;
   for(int v : mesh.required_vertices) constrained[v] = 1;
+  keep_vertices_of_other_elements(mesh, o.input, constrained);
 
   const auto callback = progress_callback(o.iterations, progress);
   auto np = VMO::parameters::mu(o.mu)
@@ -432,6 +448,7 @@ int optimize_surface(const Optimize_options& o, bool progress)
       edges.push_back({s.mesh.edges[i][0], s.mesh.edges[i][1], s.mesh.edge_references[i]});
     for(int v : s.mesh.corners) constrained[v] = 1;
     for(int v : s.mesh.required_vertices) constrained[v] = 1;
+    keep_vertices_of_other_elements(s.mesh, o.input, constrained);
   }
   else patches.assign(s.triangles.size(), 0);
   const auto callback = progress_callback(o.iterations, progress);

@@ -17,6 +17,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -319,6 +321,59 @@ inline Medit_mesh read_medit(const std::string& file)
   if(!has_dimension && m.sections.empty()) throw File_error(file + ":1: not a MEDIT mesh (no Dimension, no Vertices)");
   if(!has_vertices) throw File_error(file + ":" + std::to_string(r.last_line()) + ": no Vertices section");
   return m;
+}
+
+/// The number of vertices of an element of a MEDIT section this library
+/// does not optimize but whose vertices it must not move (Hexahedra in a
+/// mixed mesh, second-order elements), or 0 for any other keyword.
+inline int vertices_per_other_element(const std::string& keyword)
+{
+  static const std::map<std::string, int> counts = {
+    {"quadrilaterals", 4}, {"pyramids", 5}, {"prisms", 6}, {"hexahedra", 8}, {"edgesp2", 3},
+    {"trianglesp2", 6}, {"quadrilateralsq2", 9}, {"tetrahedrap2", 10}, {"hexahedraq2", 27}};
+  const auto it = counts.find(internal_medit::lower(keyword));
+  return it == counts.end() ? 0 : it->second;
+}
+
+/// The vertices (0-based, sorted, each once) of the elements of `m`'s other
+/// sections that `vertices_per_other_element` knows: moving them would
+/// change elements nobody checks, so the optimizers keep them in place.
+/// `names` gets the keywords of the sections that have any. Throws
+/// File_error when such a section does not hold its count of records of
+/// vertex indices and a reference.
+inline std::vector<int> vertices_of_other_elements(const Medit_mesh& m, const std::string& file,
+                                                   std::vector<std::string>* names = nullptr)
+{
+  std::vector<int> vertices;
+  for(const auto& section : m.sections)
+  {
+    const int k = section.verbatim.empty() ? 0 : vertices_per_other_element(section.keyword);
+    if(k == 0) continue;
+    std::istringstream in(section.verbatim);
+    long long n = -1;
+    in >> n;
+    const auto bad = [&](const std::string& what) {
+      throw File_error(file + ": section " + section.keyword + ": " + what);
+    };
+    if(!in || n < 0) bad("expected the number of elements");
+    for(long long e = 0; e < n; ++e)
+      for(int i = 0; i <= k; ++i)
+      {
+        long long v;
+        if(!(in >> v))
+          bad("expected " + std::to_string(n) + (n == 1 ? " record of " : " records of ") + std::to_string(k) +
+              " vertex indices and a reference");
+        if(i == k) continue; // the reference
+        if(v < 1 || v > (long long)m.vertices.size())
+          bad("element " + std::to_string(e + 1) + " refers to vertex " + std::to_string(v) + " but there are " +
+              std::to_string(m.vertices.size()));
+        vertices.push_back(int(v - 1));
+      }
+    if(n > 0 && names) names->push_back(section.keyword);
+  }
+  std::sort(vertices.begin(), vertices.end());
+  vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+  return vertices;
 }
 
 /// Writes `m` to `file` atomically: to a temporary file in the same folder,

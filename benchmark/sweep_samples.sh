@@ -1,12 +1,14 @@
 #!/bin/bash
 # Robustness sweep over CGAL's sample surfaces: each is meshed by `vmo mesh`
-# (as a smooth domain and with --features), then optimized with ten option
+# (mechanical parts as a smooth domain, with --features and, but bull, which
+# intersects itself, with --tetgen; organic shapes as a smooth domain and with
+# --tetgen), then optimized with ten option
 # sets; every run must succeed and keep the invariants: no inverted or flat
 # tetrahedron, each subdomain's volume within --volume-tolerance when the
 # boundary slides, boundary vertices within 1e-6 of the diagonal of the
 # input when projected exactly, the worst angles no worse than the input's,
 # and `vmo quality` must accept the result. Prints one line per run and
-# "FAIL ..." lines; exits 1 if any run failed. About 4 minutes.
+# "FAIL ..." lines; exits 1 if any run failed. About 5 minutes.
 #
 #   bash benchmark/sweep_samples.sh [VMO] [WORK_DIR]
 # VMO defaults to ./build/vmo, WORK_DIR to a new temporary directory; the
@@ -27,9 +29,12 @@ failed=0
 meshes=""
 for m in $samples $organic; do
   [ -f "$data/$m.off" ] || { echo "FAIL $m: $data/$m.off is missing"; failed=1; continue; }
-  case " $organic " in *" $m "*) second="--tetgen" suffix=-t ;; *) second="--features" suffix=-f ;; esac
-  for generator in "" "$second"; do
-    tag=$m${generator:+$suffix}
+  case " $organic " in *" $m "*) generators="- --tetgen" ;; *) generators="- --features --tetgen" ;; esac
+  [ "$m" = bull ] && generators="- --features"
+  for generator in $generators; do
+    [ "$generator" = - ] && generator=""
+    case "$generator" in --tetgen) suffix=-t ;; --features) suffix=-f ;; *) suffix="" ;; esac
+    tag=$m$suffix
     if ! "$vmo" mesh "$data/$m.off" -o "$tag.mesh" $generator > mesh.log 2>&1; then
       echo "FAIL mesh $tag: $(tail -1 mesh.log)"; failed=1; continue
     fi

@@ -233,6 +233,17 @@ expect_fail "no tetrahedra" 1 "notets.mesh: the mesh has no tetrahedra" "$vmo" o
 [ -e o.mesh ] && bad "a failed run left o.mesh" || ok
 ls ./*.tmp.* > /dev/null 2>&1 && bad "a temporary file was left behind" || ok
 
+# Zero iterations leave the mesh as it is (the end's polish of the worst
+# elements once ran anyway).
+if "$vmo" optimize cube.mesh -o zero.mesh --iterations 0 > out.txt 2> err.txt; then ok; else bad "--iterations 0: $(cat err.txt)"; fi
+python3 - <<'PY' && ok || bad "--iterations 0 moved vertices"
+def coords(path):
+    t = [w for l in open(path) for w in l.split('#')[0].split()]
+    iv = t.index("Vertices")
+    return [[float(x) for x in t[iv + 2 + 4 * i: iv + 5 + 4 * i]] for i in range(int(t[iv + 1]))]
+assert coords("cube.mesh") == coords("zero.mesh")
+PY
+
 # A mixed mesh: the vertices of its other elements (here a hexahedron
 # holding the jittered centre) stay, said on stderr; the section is kept.
 sed 's/^End$/Hexahedra\n1\n14 1 2 3 4 5 6 9 5\nEnd/' cube.mesh > mixed.mesh

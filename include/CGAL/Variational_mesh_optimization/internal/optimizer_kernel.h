@@ -293,7 +293,8 @@ public:
       if(opt_.convergence > 0 && quiet_iterations >= (opt_.polish_worst && opt_.polish_search ? 2 : 1))
       { result.code = CONVERGENCE_REACHED; break; }
     }
-    if((result.code == MAX_ITERATION_NUMBER_REACHED || result.code == CONVERGENCE_REACHED) &&
+    // Not after zero iterations: asking for none leaves the mesh as it is.
+    if((result.code == MAX_ITERATION_NUMBER_REACHED || result.code == CONVERGENCE_REACHED) && opt_.max_iterations > 0 &&
        !out_of_time() && opt_.polish_worst && opt_.polish_search && opt_.direction == Direction_rule::NEWTON && polish_extremes())
     {
       // The last iteration's report, with the polished extremes.

@@ -674,15 +674,13 @@ double physical_memory_bytes()
 void check_mesh_size(const std::string& surface_file, double size, double default_size, double expected)
 {
   const double bytes = expected * vmo_tools::mesh_bytes_per_tetrahedron, memory = physical_memory_bytes();
-  char sizes[160];
-  std::snprintf(sizes, sizeof sizes, "%s's default size is %.3g (its bounding-box diagonal / 30)",
-                surface_file.c_str(), default_size);
   if(memory > 0 && bytes > memory)
   {
-    char text[200];
+    char text[200], default_text[32];
     std::snprintf(text, sizeof text, "--size %g would make about %s tetrahedra, needing about %s of memory (this machine has %s); ",
                   size, rounded_count(expected).c_str(), gigabytes(bytes).c_str(), gigabytes(memory).c_str());
-    throw Usage_error(text + std::string(sizes));
+    std::snprintf(default_text, sizeof default_text, "%.3g", default_size);
+    throw Usage_error(text + surface_file + "'s default size is " + default_text + " (its bounding-box diagonal / 30)");
   }
   if(expected > 2e6)
     std::fprintf(stderr, "vmo mesh: about %s tetrahedra expected at size %g (about %s of memory); this may take minutes\n",

@@ -329,6 +329,54 @@ PY
      "$vmo" optimize hand-default.mesh -o hand-2.mesh --threads 2 > /dev/null 2>> err.txt; then
     if cmp -s hand-1.mesh hand-2.mesh; then ok; else bad "optimize hand: 1 and 2 threads differ"; fi
   else bad "optimize hand on 1 and 2 threads: $(cat err.txt)"; fi
+  # --remove-caps 170 on the demo's mesh: flat boundary caps leave it, its
+  # Triangles stay the faces of one tetrahedron, oriented per face as in
+  # the input, every vertex where the default run puts it on the input, and
+  # the worst angles beat the default run's.
+  if "$vmo" optimize hand-default.mesh -o hand-caps.mesh --remove-caps 170 --report hand-caps.json > caps.txt 2> err.txt &&
+     "$vmo" optimize hand-default.mesh -o hand-d.mesh --report hand-default.json > /dev/null 2>> err.txt &&
+     grep -q "boundary caps removed" caps.txt; then
+    python3 - <<'PY' && ok || bad "--remove-caps: see above"
+import json
+def read(path):
+    t = [w for l in open(path) for w in l.split('#')[0].split()]
+    def section(name, width):
+        i = t.index(name); n = int(t[i + 1])
+        return [[float(x) for x in t[i + 2 + width * k: i + 2 + width * (k + 1)]] for k in range(n)]
+    return section("Vertices", 4), section("Triangles", 4), section("Tetrahedra", 5)
+V, F0, T0 = read("hand-default.mesh")
+W, F, T = read("hand-caps.mesh")
+r = json.load(open("hand-caps.json")); d = json.load(open("hand-default.json"))
+assert r["removed_caps"] > 0 and len(T0) - len(T) == r["removed_caps"], (r["removed_caps"], len(T0), len(T))
+count = {}
+for t in T:
+    v = [int(x) - 1 for x in t[:4]]
+    for k in range(4):
+        f = tuple(sorted(v[:k] + v[k + 1:])); count[f] = count.get(f, 0) + 1
+boundary = {f for f, c in count.items() if c == 1}
+tri = {tuple(sorted(int(x) - 1 for x in f[:3])) for f in F}
+count0 = {}
+for t in T0:
+    v = [int(x) - 1 for x in t[:4]]
+    for k in range(4):
+        f = tuple(sorted(v[:k] + v[k + 1:])); count0[f] = count0.get(f, 0) + 1
+stray = {tuple(sorted(int(x) - 1 for x in f[:3])) for f in F0} - {f for f, c in count0.items() if c == 1}
+assert tri == boundary | stray and len(tri) == len(F), "Triangles differ from the boundary faces"
+# Faces kept keep their orientation.
+old = {tuple(sorted(int(x) - 1 for x in f[:3])): tuple(int(x) - 1 for x in f[:3]) for f in F0}
+cyc = lambda f: min([f[i:] + f[:i] for i in range(3)])
+for f in F:
+    g = tuple(int(x) - 1 for x in f[:3]); k = tuple(sorted(g))
+    assert k not in old or cyc(old[k]) == cyc(g), "a kept triangle was turned over"
+assert r["after"]["inverted_or_flat"] == 0
+assert r["max_distance_to_input_boundary_relative"] <= 1e-6 and r["max_relative_volume_change"] < 1e-3
+a, b = r["after"], d["after"]
+print("hand --remove-caps 170: %d caps removed, %.2f / %.2f (default %.2f / %.2f)" % (r["removed_caps"],
+      a["min_dihedral_angle"], a["max_dihedral_angle"], b["min_dihedral_angle"], b["max_dihedral_angle"]))
+assert a["max_dihedral_angle"] < b["max_dihedral_angle"] and a["min_dihedral_angle"] >= b["min_dihedral_angle"]
+PY
+  else bad "--remove-caps on the demo's mesh: $(cat caps.txt err.txt)"; fi
+  expect_fail "--remove-caps out of range" 2 "--remove-caps expects an angle in (0, 180) degrees" "$vmo" optimize hand-default.mesh -o x.mesh --remove-caps 180
   # A mesh with features: Edges and Corners come out of vmo mesh --features
   # and steer vmo optimize (corners stay, curve vertices slide along curves).
   if "$vmo" mesh "$data/meshes/fandisk.off" -o fandisk.mesh --features > out.txt 2> err.txt &&

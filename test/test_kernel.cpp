@@ -932,6 +932,64 @@ static void test_caps_kept_flat()
       }
 }
 
+// A flat cap abcd (a, b lifted by 0.05 over the plane of cd: 172 degrees
+// at ab) on two tetrahedra acde and bcde: with remove_boundary_caps(170) it
+// leaves the energy, and the boundary takes acd and bcd for abc and abd;
+// with the default volume tolerance (0.1%) its volume (5% of the mesh) may
+// not go, and nothing is taken.
+static void test_flat_cap_removed()
+{
+  const double lift = 0.05;
+  const std::vector<std::array<double, 3>> start{{0, 0, lift}, {1, 1, lift}, {1, 0, 0}, {0, 1, 0}, {0.5, 0.5, -1}};
+  std::vector<std::array<std::uint32_t, 4>> tets{{0, 1, 2, 3}, {0, 2, 3, 4}, {1, 2, 3, 4}};
+  for(auto& t : tets)
+  {
+    Vec3 p[4];
+    for(int k = 0; k < 4; ++k) p[k] = Vec3{start[t[k]][0], start[t[k]][1], start[t[k]][2]};
+    if(!VMO::internal::Tetrahedron_element::is_positive_exact(p)) std::swap(t[2], t[3]);
+  }
+  const Vec3 a{0, 0, lift}, b{1, 1, lift}, c{1, 0, 0}, d{0, 1, 0};
+  const double angle = VMO::internal::dihedral_angle_at(a, b, c, d);
+  CHECK_MSG(angle > 170 && angle < 175, "the cap's angle at ab is %g", angle);
+  for(double tolerance : {1.0, 1e-3})
+  {
+    std::vector<std::array<double, 3>> points = start;
+    const VMO::Optimization_result r = VMO::optimize_tetrahedral_mesh(
+      points, tets,
+      VMO::parameters::fixed_boundary(false).remove_boundary_caps(170.0).volume_tolerance(tolerance).number_of_iterations(3));
+    if(tolerance == 1.0) CHECK_MSG(r.removed_caps == std::vector<std::size_t>{0}, "%zu caps removed", r.removed_caps.size());
+    else CHECK_MSG(r.removed_caps.empty(), "%zu caps removed within the volume bound", r.removed_caps.size());
+    for(const auto& t : tets) // the cap too: the kernel keeps it valid
+    {
+      Vec3 p[4];
+      for(int k = 0; k < 4; ++k) p[k] = Vec3{points[t[k]][0], points[t[k]][1], points[t[k]][2]};
+      CHECK(VMO::internal::Tetrahedron_element::is_positive_exact(p));
+    }
+    CHECK(r.max_distance_to_input_boundary < 1e-12);
+  }
+  // The boundary after the removal: the faces of each of the two others that
+  // are not on cde, oriented outwards like the input's.
+  std::vector<std::array<std::uint32_t, 3>> faces = VMO::internal::surface_faces(tets);
+  std::vector<long long> labels(faces.size(), 7);
+  VMO::internal::boundary_without_caps(tets, {0}, faces, labels);
+  const std::vector<std::array<std::uint32_t, 4>> rest{tets[1], tets[2]};
+  std::vector<std::array<std::uint32_t, 3>> expected = VMO::internal::surface_faces(rest);
+  auto canonical = [](std::vector<std::array<std::uint32_t, 3>> f) { // same cycle, smallest first
+    for(auto& t : f) std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
+    std::sort(f.begin(), f.end());
+    return f;
+  };
+  CHECK(canonical(faces) == canonical(expected));
+  CHECK(labels == std::vector<long long>(6, 7));
+  // Inward input faces stay inward.
+  for(auto& f : faces) std::swap(f[1], f[2]);
+  std::vector<std::array<std::uint32_t, 3>> inward = VMO::internal::surface_faces(tets);
+  for(auto& f : inward) std::swap(f[1], f[2]);
+  std::vector<long long> none;
+  VMO::internal::boundary_without_caps(tets, {0}, inward, none);
+  CHECK(canonical(inward) == canonical(faces));
+}
+
 // A unit cube with a low pyramid on top (apex 8 at height 1.1), its faces
 // oriented outwards, and a volume tolerance of 0.1%.
 static void cube_with_pyramid(std::vector<Vec3>& points, Boundary_description& d)
@@ -1762,6 +1820,7 @@ int main()
   test_boundary_classes_on_a_cone();
   test_corner_of_a_detected_crease();
   test_caps_kept_flat();
+  test_flat_cap_removed();
   test_flat_cap_on_a_plane_face();
   test_volume_budget_shared_again();
   test_volume_budget_weights();

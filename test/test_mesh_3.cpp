@@ -252,6 +252,70 @@ static void test_c3t3_sliding(const vmo_tools::Surface& surface, double size)
               after.max_angle_all, 100 * largest_change);
 }
 
+// remove_boundary_caps(170) on the raw hand: flat caps leave the complex,
+// the facets in the complex stay exactly the faces between a cell in it and
+// one outside, every cell stays positive and the hull convex, surface
+// vertices stay on the input, and the worst angles beat the run without.
+// With remove_outside_cells(true) too, the caps leave the triangulation.
+static void test_c3t3_removing_caps(const vmo_tools::Surface& surface, double size)
+{
+  const double diagonal = vmo_tools::bounding_box_diagonal(surface);
+  C3T3 plain, capped, peeled;
+  vmo_tools::make_raw_mesh_3(surface, size, plain);
+  vmo_tools::make_raw_mesh_3(surface, size, capped);
+  vmo_tools::make_raw_mesh_3(surface, size, peeled);
+  using Triangle = K::Triangle_3;
+  std::vector<Triangle> input;
+  for(auto f = plain.facets_in_complex_begin(); f != plain.facets_in_complex_end(); ++f)
+    input.push_back(plain.triangulation().triangle(*f));
+  using Primitive = CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>;
+  CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>> tree(input.begin(), input.end());
+  tree.accelerate_distance_queries();
+  const std::size_t cells = plain.number_of_cells_in_complex();
+  CHECK(std::size_t(capped.number_of_cells_in_complex()) == cells);
+  CGAL::variational_optimize_mesh_3(plain, VMO::parameters::fixed_boundary(false));
+  CGAL::variational_optimize_mesh_3(capped, VMO::parameters::fixed_boundary(false).remove_boundary_caps(170.0));
+  CGAL::variational_optimize_mesh_3(
+    peeled, VMO::parameters::fixed_boundary(false).remove_boundary_caps(170.0).remove_outside_cells(true));
+  const Cell_record a = inspect(plain), b = inspect(capped), c = inspect(peeled);
+  const std::size_t removed = cells - capped.number_of_cells_in_complex();
+  CHECK_MSG(removed > 0 && removed < cells / 100, "%zu of %zu cells removed", removed, cells);
+  CHECK(b.invalid_finite_cells == 0 && b.points_beyond_hull == 0 && c.invalid_finite_cells == 0);
+  // Facets in the complex that bound no cell of it (Mesh_3 leaves a few)
+  // are not the caps' business: their number must not change.
+  auto facet_counts = [](const C3T3& m, std::size_t& unmarked_boundary, std::size_t& stray) {
+    unmarked_boundary = stray = 0;
+    const auto& tr = m.triangulation();
+    for(auto f = tr.finite_facets_begin(); f != tr.finite_facets_end(); ++f)
+    {
+      const bool in = m.is_in_complex(f->first), out = m.is_in_complex(f->first->neighbor(f->second));
+      if(in != out && !m.is_in_complex(*f)) ++unmarked_boundary;
+      if(in == out && m.is_in_complex(*f)) ++stray;
+    }
+  };
+  std::size_t plain_unmarked, plain_stray;
+  facet_counts(plain, plain_unmarked, plain_stray);
+  for(const C3T3* m : {&capped, &peeled})
+  {
+    std::size_t unmarked, stray;
+    facet_counts(*m, unmarked, stray);
+    CHECK_MSG(unmarked == 0 && stray == plain_stray,
+              "%zu facets between the complex and the outside not in it, %zu in it that bound nothing (%zu before)",
+              unmarked, stray, plain_stray);
+    const auto& tr = m->triangulation();
+    double farthest = 0;
+    for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v)
+      if(m->in_dimension(v) == 2) farthest = (std::max)(farthest, std::sqrt(tree.squared_distance(tr.point(v).point())));
+    CHECK_MSG(farthest <= 1e-6 * diagonal, "a surface vertex is %.3g off", farthest);
+  }
+  CHECK(peeled.triangulation().number_of_finite_cells() == std::size_t(peeled.number_of_cells_in_complex()));
+  CHECK(b.min_angle_all >= a.min_angle_all && b.max_angle_all < a.max_angle_all);
+  std::printf("C3T3 remove_boundary_caps(170): %zu of %zu cells removed; min / max dihedral %.2f / %.2f (without: %.2f / "
+              "%.2f; outside cells removed too: %.2f / %.2f)\n",
+              removed, cells, b.min_angle_all, b.max_angle_all, a.min_angle_all, a.max_angle_all, c.min_angle_all,
+              c.max_angle_all);
+}
+
 // Mesh_3's full pipeline (perturb + exude) output is already good: the
 // guard must keep the worst angles from getting worse, for both energies.
 static void test_guard_on_optimized_mesh(const vmo_tools::Surface& surface, double size)
@@ -714,6 +778,7 @@ int main(int argc, char** argv)
   test_c3t3_front_end(c3t3);
   test_guard_on_optimized_mesh(surface, size);
   test_c3t3_sliding(surface, size);
+  test_c3t3_removing_caps(surface, size);
   test_random_delaunay_meshes();
   const std::size_t slash = file.find_last_of('/');
   const std::string folder = slash == std::string::npos ? std::string() : file.substr(0, slash + 1);

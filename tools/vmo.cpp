@@ -47,7 +47,8 @@ const char* usage_text =
   "  vmo optimize IN -o OUT [--conformal | --isometric | --mu M] [--iterations N]\n"
   "               [--time-limit S] [--fixed-boundary] [--feature-angle A] [--no-projection]\n"
   "               [--surface-tolerance D] [--volume-tolerance F] [--deviation-tolerance F]\n"
-  "               [--sizing neighbours|uniform|H] [--threads T] [--report REPORT.json]\n"
+  "               [--sizing neighbours|uniform|H] [--remove-caps A] [--threads T]\n"
+  "               [--report REPORT.json]\n"
   "  vmo quality IN [--json]\n"
   "  vmo mesh SURFACE.off -o OUT.mesh [--size H] [--tetgen | --features] [--fill-holes]\n"
   "  vmo demo [DIR]\n"
@@ -61,6 +62,10 @@ const char* usage_text =
   "length) of the input.\n"
   "--fixed-boundary keeps every boundary vertex in place. --volume-tolerance is\n"
   "for tetrahedral meshes only.\n"
+  "Connectivity is kept, unless --remove-caps A: then, after the iterations,\n"
+  "tetrahedra with two faces on the boundary and an angle of A degrees or more\n"
+  "at their common edge (flat caps, which no move along the surface opens) are\n"
+  "removed, the Triangles updated, and the iterations run again.\n"
   "Triangle surfaces are .off, .obj, .ply, .stl files, or MEDIT files with\n"
   "Triangles and no Tetrahedra; OUT's extension sets its format. Vertices slide on\n"
   "the input surface, features (sharp, border and marked edges) slide along\n"
@@ -245,6 +250,7 @@ struct Optimize_options
   double volume_tolerance = 1e-3; // relative
   double deviation_tolerance = 0.05; // fraction of the mean edge length of the input boundary
   std::string sizing = "neighbours"; // or "uniform", or an edge length
+  double remove_caps = 0; // degrees; 0: connectivity kept
 };
 
 struct Optimize_outcome
@@ -252,6 +258,7 @@ struct Optimize_outcome
   VMO::Tetrahedral_mesh_quality before, after, before_movable, after_movable;
   VMO::Optimization_result result;
   std::size_t caps = 0; // tetrahedra with two or more faces on the boundary
+  std::size_t tetrahedra_before = 0;
   double diagonal = 0;  // of the bounding box
   double seconds = 0;
 };
@@ -283,18 +290,63 @@ void keep_vertices_of_other_elements(const Medit_mesh& mesh, const std::string& 
 
 // Runs the optimizer on an oriented mesh in place; reports quality on all
 // tetrahedra and on those with a vertex off the boundary.
-Optimize_outcome optimize_in_place(Medit_mesh& mesh, const std::vector<std::array<int, 4>>& tets,
-                                   const Optimize_options& o, bool progress)
+// With --remove-caps: the tetrahedra the optimizer took out leave the mesh,
+// and its Triangles follow (see VMO::internal::boundary_without_caps).
+void remove_tetrahedra(Medit_mesh& mesh, std::vector<std::array<int, 4>>& tets, const std::vector<std::size_t>& removed)
 {
-  Optimize_outcome r;
+  if(removed.empty()) return;
+  std::vector<std::array<std::uint32_t, 3>> faces(mesh.triangles.size());
+  std::vector<long long> labels(mesh.triangles.size());
+  for(std::size_t i = 0; i < faces.size(); ++i)
+  {
+    for(int k = 0; k < 3; ++k) faces[i][k] = std::uint32_t(mesh.triangles[i][k]);
+    labels[i] = mesh.triangle_references[i];
+  }
+  VMO::internal::boundary_without_caps(tets, removed, faces, labels);
+  mesh.triangles.resize(faces.size());
+  mesh.triangle_references.resize(faces.size());
+  for(std::size_t i = 0; i < faces.size(); ++i)
+  {
+    for(int k = 0; k < 3; ++k) mesh.triangles[i][k] = int(faces[i][k]);
+    mesh.triangle_references[i] = int(labels[i]);
+  }
+  mesh.triangle_lines.clear(); // the file's lines no longer match
+  std::vector<char> gone(tets.size(), 0);
+  for(std::size_t t : removed) gone[t] = 1;
+  std::size_t m = 0;
+  for(std::size_t t = 0; t < tets.size(); ++t)
+    if(!gone[t])
+    {
+      tets[m] = tets[t];
+      mesh.tetrahedra[m] = mesh.tetrahedra[t];
+      mesh.tetrahedron_references[m] = mesh.tetrahedron_references[t];
+      if(t < mesh.tetrahedron_lines.size()) mesh.tetrahedron_lines[m] = mesh.tetrahedron_lines[t];
+      ++m;
+    }
+  tets.resize(m);
+  mesh.tetrahedra.resize(m);
+  mesh.tetrahedron_references.resize(m);
+  if(mesh.tetrahedron_lines.size() > m) mesh.tetrahedron_lines.resize(m);
+}
+
+// Quality on the tetrahedra with a vertex off the boundary.
+VMO::Tetrahedral_mesh_quality movable_quality(const Medit_mesh& mesh, const std::vector<std::array<int, 4>>& tets)
+{
   const std::vector<bool> boundary = VMO::boundary_vertices(mesh.vertices.size(), tets);
   std::vector<char> movable(tets.size(), 0);
   for(std::size_t t = 0; t < tets.size(); ++t)
     for(int v : tets[t])
       if(!boundary[v]) movable[t] = 1;
-  auto is_movable = [&](std::size_t t) { return movable[t] != 0; };
+  return VMO::tetrahedral_mesh_quality(mesh.vertices, tets, [&](std::size_t t) { return movable[t] != 0; });
+}
+
+Optimize_outcome optimize_in_place(Medit_mesh& mesh, std::vector<std::array<int, 4>>& tets,
+                                   const Optimize_options& o, bool progress)
+{
+  Optimize_outcome r;
+  r.tetrahedra_before = tets.size();
   r.before = VMO::tetrahedral_mesh_quality(mesh.vertices, tets);
-  r.before_movable = VMO::tetrahedral_mesh_quality(mesh.vertices, tets, is_movable);
+  r.before_movable = movable_quality(mesh, tets);
   r.caps = count_caps(tets);
   std::array<double, 3> lo = mesh.vertices.front(), hi = mesh.vertices.front();
   for(const auto& p : mesh.vertices)
@@ -323,6 +375,7 @@ Optimize_outcome optimize_in_place(Medit_mesh& mesh, const std::vector<std::arra
               .surface_tolerance(o.surface_tolerance)
               .volume_tolerance(o.volume_tolerance)
               .deviation_tolerance(o.deviation_tolerance)
+              .remove_boundary_caps(o.remove_caps)
               .iteration_callback(callback)
               .number_of_iterations(o.iterations)
               .maximum_running_time(o.time_limit)
@@ -336,8 +389,9 @@ Optimize_outcome optimize_in_place(Medit_mesh& mesh, const std::vector<std::arra
     r.result = VMO::optimize_tetrahedral_mesh(mesh.vertices, tets, VMO::parameters::sizing_field(std::stod(o.sizing), np));
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if(progress) std::fprintf(stderr, "\n");
+  remove_tetrahedra(mesh, tets, r.result.removed_caps);
   r.after = VMO::tetrahedral_mesh_quality(mesh.vertices, tets);
-  r.after_movable = VMO::tetrahedral_mesh_quality(mesh.vertices, tets, is_movable);
+  r.after_movable = movable_quality(mesh, tets);
   return r;
 }
 
@@ -356,6 +410,7 @@ std::string json_report(const Optimize_options& o, const Optimize_outcome& r)
     << ",\n  \"vertices\": {\"free\": " << res.free_vertices << ", \"surface\": " << res.surface_vertices
     << ", \"curve\": " << res.curve_vertices << ", \"fixed\": " << res.fixed_vertices << "}"
     << ",\n  \"caps\": " << r.caps << ",\n  \"caps_kept_flat\": " << res.caps_kept_flat
+    << ",\n  \"remove_caps\": " << o.remove_caps << ",\n  \"removed_caps\": " << res.removed_caps.size()
     << ",\n  \"bounding_box_diagonal\": " << r.diagonal
     << ",\n  \"max_distance_to_input_boundary\": " << res.max_distance_to_input_boundary
     << ",\n  \"max_distance_to_input_boundary_relative\": "
@@ -567,6 +622,11 @@ int run_optimize(Arguments args)
       if(o.sizing != "neighbours" && o.sizing != "uniform" && !(parse_number(s, o.sizing) > 0))
         throw Usage_error("--sizing expects neighbours, uniform or a positive edge length, got '" + o.sizing + "'");
     }
+    else if(s == "--remove-caps")
+    {
+      o.remove_caps = parse_number(s, args.value(s));
+      if(!(o.remove_caps > 0 && o.remove_caps < 180)) throw Usage_error("--remove-caps expects an angle in (0, 180) degrees");
+    }
     else if(s == "--threads") o.threads = parse_integer(s, args.value(s));
     else if(s == "--report") o.report = args.value(s);
     else if(!s.empty() && s[0] == '-') throw Usage_error("unknown option '" + s + "'");
@@ -594,6 +654,8 @@ int run_optimize(Arguments args)
   const int iterations = int(r.result.history.size()) - 1;
   std::printf("%s: %zu tetrahedra, %d iteration%s (%s) in %.2f s\n", o.output.c_str(), in.tets.size(), iterations,
               iterations == 1 ? "" : "s", code_name(r.result.code), r.seconds);
+  if(o.remove_caps > 0)
+    std::printf("%zu boundary caps removed (%zu tetrahedra before)\n", r.result.removed_caps.size(), r.tetrahedra_before);
   std::printf("min dihedral %.2f -> %.2f, max dihedral %.2f -> %.2f\n", r.before.min_dihedral_angle,
               r.after.min_dihedral_angle, r.before.max_dihedral_angle, r.after.max_dihedral_angle);
   if(!o.fixed_boundary)

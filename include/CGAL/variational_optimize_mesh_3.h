@@ -3,6 +3,7 @@
 #ifndef CGAL_VARIATIONAL_OPTIMIZE_MESH_3_H
 #define CGAL_VARIATIONAL_OPTIMIZE_MESH_3_H
 
+#include <CGAL/Variational_mesh_optimization/internal/boundary_caps.h>
 #include <CGAL/Variational_mesh_optimization/internal/compact_mesh.h>
 #include <CGAL/Variational_mesh_optimization/internal/optimizer_kernel.h>
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedral_boundary.h>
@@ -96,7 +97,12 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     for(int k = 0; k < 4; ++k) e[k] = index.at(c->vertex(k));
     elements.push_back(e);
   };
-  for(auto cit = c3t3.cells_in_complex_begin(); cit != c3t3.cells_in_complex_end(); ++cit) add_cell(cit);
+  std::vector<typename Tr::Cell_handle> complex_cells; // the energy elements' cells
+  for(auto cit = c3t3.cells_in_complex_begin(); cit != c3t3.cells_in_complex_end(); ++cit)
+  {
+    add_cell(cit);
+    complex_cells.push_back(cit);
+  }
   const std::size_t number_of_energy_elements = elements.size();
   for(auto cit = tr.finite_cells_begin(); cit != tr.finite_cells_end(); ++cit)
     if(!c3t3.is_in_complex(cit)) add_cell(cit);
@@ -168,20 +174,26 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     if((dimension == 3 || (dimension >= 1 && !fixed)) && !get(constrained, v)) motion[i] = 3;
   }
   for(Vertex_handle v : stuck_on_hull) motion[index.at(v)] = 0;
+  const double cap_angle = choose_parameter(get_parameter(np, VMO::internal_np::remove_boundary_caps), 0.0);
+  if(!(cap_angle >= 0 && cap_angle < 180)) throw std::invalid_argument("remove_boundary_caps must lie in (0, 180) degrees");
+  const bool remove_caps = cap_angle > 0 && !fixed;
 
   VMO::internal::Compact_mesh<4> mesh =
     VMO::internal::make_compact_mesh<4>(x, elements, number_of_energy_elements, motion);
   std::vector<Vec3>().swap(x);
-  std::vector<Kernel::Element_vertices>().swap(elements);
+  if(remove_caps) elements.resize(number_of_energy_elements); // the cells in the complex, as numbered here
+  else std::vector<Kernel::Element_vertices>().swap(elements);
   // Sliding: the facets in the complex are the input surface, one patch per
   // surface patch index (interfaces between subdomains included), the edges
   // in the complex the input curves, one per curve index; vertices of
   // dimension 0 are corners. CGAL's data decides: no sharp-edge detection.
   std::unique_ptr<VMO::internal::Boundary_geometry> geometry;
   VMO::internal::Boundary_motion sliding;
+  VMO::internal::Boundary_description boundary;
+  std::vector<std::array<std::uint32_t, 3>> cap_faces;
+  std::vector<long long> cell_labels; // subdomain numbers of complex_cells
   if(!fixed)
   {
-    VMO::internal::Boundary_description boundary;
     boundary.feature_angle = feature_angle;
     boundary.detect_feature_edges = false;
     boundary.project = project;
@@ -201,6 +213,8 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
       subdomain_number.emplace(c3t3.subdomain_index(c), 0);
     std::uint32_t next_subdomain = 0;
     for(auto& entry : subdomain_number) entry.second = next_subdomain++;
+    if(remove_caps)
+      for(auto c : complex_cells) cell_labels.push_back(subdomain_number.at(c3t3.subdomain_index(c)));
     for(auto c = c3t3.cells_in_complex_begin(); c != c3t3.cells_in_complex_end(); ++c)
       for(int i = 0; i < 4; ++i)
       {
@@ -253,6 +267,7 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     sliding.on_geometry = geometry->on_geometry();
     sliding.caps = VMO::internal::cap_elements(mesh.elements, mesh.number_of_energy_elements, boundary.faces);
     sliding.flat_caps = geometry->caps_kept_flat(mesh.elements, sliding.caps);
+    if(remove_caps) cap_faces = boundary.faces;
     VMO::internal::Boundary_geometry* g = geometry.get();
     sliding.project = [g](std::uint32_t v, const Vec3& p, Vec3& frame) { return g->project(v, p, frame); };
     sliding.accept = [g](std::uint32_t v, const Vec3& y) { g->accept(v, y); };
@@ -263,8 +278,15 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     };
     sliding.concurrent_step_fits = [g](const std::vector<Vec3>& moves) { return g->concurrent_step_fits(moves); };
   }
-  Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion, fixed ? nullptr : &sliding);
-  const VMO::Optimization_result result = kernel.run(options);
+  VMO::Optimization_result result;
+  if(remove_caps)
+    result = VMO::internal::optimize_removing_caps(mesh, elements, cell_labels, true, cap_faces, boundary, *geometry,
+                                                   sliding, (std::max)(cap_angle, 180 - feature_angle), options);
+  else
+  {
+    Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion, fixed ? nullptr : &sliding);
+    result = kernel.run(options);
+  }
 
   auto weight = tr.geom_traits().compute_weight_3_object();
   auto make_weighted = tr.geom_traits().construct_weighted_point_3_object();
@@ -276,6 +298,25 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     const Vec3& p = mesh.points[mesh.position_of[i]];
     v->set_point(make_weighted(Bare_point(p[0], p[1], p[2]), weight(tr.point(v))));
   }
+  // Caps taken out leave the complex, in the order they were taken: their
+  // facets in the complex leave it, the two others join it with their patch.
+  for(std::size_t t : result.removed_caps)
+  {
+    const auto cell = complex_cells[t];
+    typename C3T3::Surface_patch_index patch{};
+    bool found = false;
+    for(int i = 0; i < 4; ++i)
+      if(c3t3.is_in_complex(cell, i))
+      {
+        if(!found) patch = c3t3.surface_patch_index(cell, i);
+        found = true;
+        c3t3.remove_from_complex(cell, i);
+      }
+    for(int i = 0; i < 4; ++i)
+      if(!c3t3.is_in_complex(cell, i) && found && c3t3.is_in_complex(cell->neighbor(i))) c3t3.add_to_complex(cell, i, patch);
+    c3t3.remove_from_complex(cell);
+  }
+  if(hull_is_boundary && !result.removed_caps.empty()) VMO::remove_cells_outside_complex(c3t3);
   return result.code;
 }
 

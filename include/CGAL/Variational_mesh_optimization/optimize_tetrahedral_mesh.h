@@ -2,6 +2,7 @@
 #ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_OPTIMIZE_TETRAHEDRAL_MESH_H
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_OPTIMIZE_TETRAHEDRAL_MESH_H
 
+#include <CGAL/Variational_mesh_optimization/internal/boundary_caps.h>
 #include <CGAL/Variational_mesh_optimization/internal/compact_mesh.h>
 #include <CGAL/Variational_mesh_optimization/internal/optimizer_kernel.h>
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedral_boundary.h>
@@ -251,9 +252,21 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
     };
     sliding.concurrent_step_fits = [g](const std::vector<Vec3>& moves) { return g->concurrent_step_fits(moves); };
   }
+  const double cap_angle = choose_parameter(get_parameter(np, internal_np::remove_boundary_caps), 0.0);
+  if(!(cap_angle >= 0 && cap_angle < 180)) throw std::invalid_argument("remove_boundary_caps must lie in (0, 180) degrees");
+  const bool remove_caps = cap_angle > 0 && !fixed;
+  std::vector<std::array<std::uint32_t, 3>> cap_faces;
+  if(remove_caps) cap_faces = boundary.faces;
   std::vector<std::array<std::uint32_t, 3>>().swap(boundary.faces); // Boundary_geometry has what it needs
-  Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion, fixed ? nullptr : &sliding);
-  Optimization_result result = kernel.run(options);
+  Optimization_result result;
+  if(remove_caps)
+    result = internal::optimize_removing_caps(mesh, elements, tet_labels, has_tet_labels, cap_faces, boundary, *geometry,
+                                              sliding, (std::max)(cap_angle, 180 - feature_angle), options);
+  else
+  {
+    Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion, fixed ? nullptr : &sliding);
+    result = kernel.run(options);
+  }
   if(geometry) result.max_distance_to_input_boundary = geometry->max_distance_to_input(mesh.points);
   result.caps_kept_flat = sliding.flat_caps.size();
   internal::count_vertex_classes(mesh.motion, geometry.get(), result);
@@ -262,7 +275,17 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
   // Volumes after, in the input numbering (the compact mesh reorders tetrahedra).
   std::vector<Vec3> moved(n);
   for(std::size_t i = 0; i < n; ++i) moved[i] = mesh.points[mesh.position_of[i]];
-  const auto after = internal::subdomain_volumes(moved, elements, tet_labels);
+  std::vector<char> removed(elements.size(), 0);
+  for(std::size_t t : result.removed_caps) removed[t] = 1;
+  std::vector<Kernel::Element_vertices> kept;
+  std::vector<long long> kept_labels;
+  for(std::size_t t = 0; t < elements.size(); ++t)
+    if(!removed[t])
+    {
+      kept.push_back(elements[t]);
+      if(has_tet_labels) kept_labels.push_back(tet_labels[t]);
+    }
+  const auto after = internal::subdomain_volumes(moved, kept, kept_labels);
   for(std::size_t s = 0; s < volumes.size(); ++s) volumes[s].after = after[s].before;
   result.subdomain_volumes = volumes;
   return result;

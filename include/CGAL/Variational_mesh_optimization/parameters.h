@@ -44,6 +44,7 @@ enum volume_tolerance_t { volume_tolerance };
 enum triangle_patches_t { triangle_patches };
 enum deviation_tolerance_t { deviation_tolerance };
 enum remove_outside_cells_t { remove_outside_cells };
+enum remove_boundary_caps_t { remove_boundary_caps };
 } // namespace internal_np
 
 namespace parameters {
@@ -52,7 +53,7 @@ namespace parameters {
   X(iteration_callback) X(direction_rule) X(energy_exponent) X(fixed_boundary) X(feature_angle) X(polish_worst_elements) \
   X(boundary_triangles) X(feature_edges) X(tetrahedron_subdomains) X(sizing_field) \
   X(surface_tolerance) X(volume_tolerance) X(triangle_patches) \
-  X(deviation_tolerance) X(remove_outside_cells)
+  X(deviation_tolerance) X(remove_outside_cells) X(remove_boundary_caps)
 
 /// A CGAL named-parameter pack that also chains the package's parameters.
 /// It is a `CGAL::Named_function_parameters`, so CGAL's lookup functions and

@@ -560,6 +560,31 @@ public:
   /// without a bound).
   std::vector<double> bounded_volumes() const { return volume_.volumes(); }
 
+  /// How much volume each subdomain may still lose: its allowance less its
+  /// change so far (empty without a bound).
+  std::vector<double> volume_room() const
+  {
+    std::vector<double> room;
+    if(volume_.empty()) return room;
+    const std::vector<double> now = volume_.volumes();
+    for(std::size_t s = 0; s < now.size(); ++s)
+      room.push_back((std::max)(0.0, volume_.allowance()[s] + (now[s] - volume_.reference()[s])));
+    return room;
+  }
+
+  /// The subdomains are now bounded by `faces` (boundary caps were taken
+  /// out): the volume bound reads them, its allowance still measured from
+  /// the volumes the run started with. (The deviation bound keeps the input's
+  /// faces: those are what it compares with.)
+  void replace_volume_faces(const std::vector<std::array<std::uint32_t, 3>>& faces,
+                            const std::vector<std::uint32_t>& subdomain, const std::vector<float>& weight)
+  {
+    if(volume_.empty()) return;
+    const std::vector<double> reference = volume_.reference();
+    volume_ = Volume_budget(*current_, faces, subdomain, volume_.tolerance(), &reference);
+    volume_.share(weight);
+  }
+
   /// Records that vertex v was moved to y, one of the positions `project`
   /// returned for it since it last moved (see Volume_budget::accept).
   void accept(std::uint32_t v, const Vec3& y)

@@ -73,6 +73,12 @@ struct Optimization_result
   /// sliding boundary holds to one plane of the input, so that no move opens
   /// them (doc/design.md); 0 with a fixed boundary.
   std::size_t caps_kept_flat = 0;
+  /// With `remove_boundary_caps(A)`: the tetrahedra taken out of the mesh,
+  /// as indices of the input's, in the order they were taken (each was a cap
+  /// with an angle of at least A degrees at the edge of its two boundary
+  /// faces when it was taken, which put its two other faces on the boundary).
+  /// They are still positively oriented: keeping them gives a valid mesh too.
+  std::vector<std::size_t> removed_caps;
   /// Volume of each subdomain (label) before and after the run.
   struct Subdomain_volume
   {

@@ -45,10 +45,13 @@ public:
   /// `faces[f]` bounds subdomain `subdomain[f]` (numbered from 0) and is
   /// oriented out of it. Each subdomain may change its volume by `tolerance`
   /// times its volume at `points`, which the budget keeps reading (the
-  /// array the kernel moves).
+  /// array the kernel moves), or times `reference[s]` (the volumes a run
+  /// started from, when the faces have changed since: boundary caps taken
+  /// out).
   Volume_budget(const std::vector<Vec3>& points, const std::vector<std::array<std::uint32_t, 3>>& faces,
-                const std::vector<std::uint32_t>& subdomain, double tolerance)
-    : current_(&points), faces_(faces), face_subdomain_(subdomain)
+                const std::vector<std::uint32_t>& subdomain, double tolerance,
+                const std::vector<double>* reference = nullptr)
+    : current_(&points), faces_(faces), face_subdomain_(subdomain), tolerance_(tolerance)
   {
     const std::size_t n = points.size();
     std::uint32_t subdomains = 0;
@@ -59,6 +62,7 @@ public:
     for(const auto& f : faces_)
       for(std::uint32_t v : f) origin_ += (1.0 / (3.0 * double(faces_.size()))) * points[v];
     reference_ = volumes();
+    if(reference && reference->size() == reference_.size()) reference_ = *reference;
     allowance_.resize(subdomains);
     for(std::uint32_t s = 0; s < subdomains; ++s) allowance_[s] = tolerance * std::abs(reference_[s]);
     left_.assign(subdomains, 0.0);
@@ -97,6 +101,9 @@ public:
   }
 
   bool empty() const { return faces_.empty(); }
+  double tolerance() const { return tolerance_; }
+  const std::vector<double>& reference() const { return reference_; }
+  const std::vector<double>& allowance() const { return allowance_; }
   std::size_t number_of_subdomains() const { return subdomains_; }
 
   /// Each subdomain's volume now, measured from its faces.
@@ -234,6 +241,7 @@ private:
   std::size_t subdomains_ = 0;
   Vec3 origin_{0, 0, 0};
   std::vector<double> reference_, allowance_, left_; // per subdomain
+  double tolerance_ = 0;
   std::vector<std::uint32_t> slot_offsets_;           // per vertex, into the slots
   std::vector<std::uint32_t> slot_subdomain_, fan_offsets_;
   std::vector<std::array<std::uint32_t, 2>> fan_;

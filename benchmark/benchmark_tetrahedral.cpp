@@ -226,6 +226,23 @@ int main(int argc, char** argv)
                                                  .convergence_tolerance(0.0)
                                                  .number_of_iterations(iterations));
         });
+        // Flat boundary caps, which no move along the surface opens, leave
+        // the complex (the tets column counts what is left).
+        run("VMO conformal, sliding, caps removed (170 degrees)", iterations, [&](Complex& c) {
+          CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0)
+                                                 .fixed_boundary(false)
+                                                 .remove_boundary_caps(170.0)
+                                                 .convergence_tolerance(0.0)
+                                                 .number_of_iterations(iterations));
+        });
+        run("VMO conformal, sliding, caps and outside cells removed", iterations, [&](Complex& c) {
+          CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0)
+                                                 .fixed_boundary(false)
+                                                 .remove_boundary_caps(170.0)
+                                                 .remove_outside_cells(true)
+                                                 .convergence_tolerance(0.0)
+                                                 .number_of_iterations(iterations));
+        });
         run("VMO conformal, sliding, volume unbounded", iterations, [&](Complex& c) {
           CGAL::variational_optimize_mesh_3(c, VMO::parameters::mu(1.0)
                                                  .fixed_boundary(false)

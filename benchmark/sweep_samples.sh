@@ -2,12 +2,15 @@
 # Robustness sweep over CGAL's sample surfaces: each is meshed by `vmo mesh`
 # (mechanical parts as a smooth domain, with --features and, but bull, which
 # intersects itself, with --tetgen; organic shapes as a smooth domain and with
-# --tetgen), then optimized with ten option
+# --tetgen), then optimized with eleven option
 # sets; every run must succeed and keep the invariants: no inverted or flat
 # tetrahedron, each subdomain's volume within --volume-tolerance when the
 # boundary slides, boundary vertices within 1e-6 of the diagonal of the
 # input when projected exactly, the worst angles no worse than the input's,
-# and `vmo quality` must accept the result. Prints one line per run and
+# and `vmo quality` must accept the result; with --remove-caps, the output
+# must have the input's tetrahedra less those removed, and Triangles that are
+# its boundary faces (with any the input had that bound no tetrahedron), each
+# kept one oriented as before. Prints one line per run and
 # "FAIL ..." lines; exits 1 if any run failed. About 5 minutes.
 #
 #   bash benchmark/sweep_samples.sh [VMO] [WORK_DIR]
@@ -45,7 +48,7 @@ for tag in $meshes; do
   i=0
   for opts in "" "--isometric" "--mu 0.3 --iterations 30" "--sizing uniform" "--volume-tolerance 0.0001" \
               "--surface-tolerance 0.001" "--no-projection" "--fixed-boundary" "--feature-angle 30 --threads 1" \
-              "--time-limit 0.05"; do
+              "--time-limit 0.05" "--remove-caps 170"; do
     i=$((i + 1))
     if ! "$vmo" optimize "$tag.mesh" -o "$tag-$i.mesh" --report "$tag-$i.json" $opts > run.log 2> err.log; then
       echo "FAIL optimize $tag [$opts]: $(cat err.log)"; failed=1; continue
@@ -70,6 +73,37 @@ for p in problems: print("FAIL %s [%s]: %s" % (tag, opts, p))
 sys.exit(1 if problems else 0)
 PY
     "$vmo" quality "$tag-$i.mesh" > /dev/null 2> q.log || { echo "FAIL quality $tag [$opts]: $(cat q.log)"; failed=1; }
+    case "$opts" in *--remove-caps*)
+      python3 - "$tag.mesh" "$tag-$i.mesh" "$tag-$i.json" "$tag" <<'PY' || failed=1
+import json, sys
+def read(path):
+    t = [w for l in open(path) for w in l.split('#')[0].split()]
+    def section(name, width):
+        if name not in t: return []
+        i = t.index(name); n = int(t[i + 1])
+        return [tuple(int(x) - 1 for x in t[i + 2 + width * k: i + 2 + width * k + width - 1]) for k in range(n)]
+    return section("Triangles", 4), section("Tetrahedra", 5)
+def boundary(T):
+    count = {}
+    for v in T:
+        for k in range(4):
+            f = tuple(sorted(v[:k] + v[k + 1:])); count[f] = count.get(f, 0) + 1
+    return {f for f, c in count.items() if c == 1}
+F0, T0 = read(sys.argv[1]); F, T = read(sys.argv[2]); r = json.load(open(sys.argv[3]))
+problems = []
+if len(T0) - len(T) != r["removed_caps"]: problems.append("%d tetrahedra for %d removed caps" % (len(T), r["removed_caps"]))
+if F0:
+    stray = {tuple(sorted(f)) for f in F0} - boundary(T0)
+    if {tuple(sorted(f)) for f in F} != boundary(T) | stray or len(F) != len({tuple(sorted(f)) for f in F}):
+        problems.append("Triangles are not the boundary faces")
+    cyc = lambda f: min(f[i:] + f[:i] for i in range(3))
+    old = {tuple(sorted(f)): cyc(f) for f in F0}
+    if any(tuple(sorted(f)) in old and old[tuple(sorted(f))] != cyc(f) for f in F):
+        problems.append("a kept triangle was turned over")
+for p in problems: print("FAIL %s [--remove-caps]: %s" % (sys.argv[4], p))
+sys.exit(1 if problems else 0)
+PY
+    ;; esac
   done
 done
 [ $failed -eq 0 ] && echo "all runs kept the invariants" || echo "some runs FAILED"

@@ -376,6 +376,7 @@ print("hand --remove-caps 170: %d caps removed, %.2f / %.2f (default %.2f / %.2f
 assert a["max_dihedral_angle"] < b["max_dihedral_angle"] and a["min_dihedral_angle"] >= b["min_dihedral_angle"]
 PY
   else bad "--remove-caps on the demo's mesh: $(cat caps.txt err.txt)"; fi
+  expect_fail "--remove-caps with --fixed-boundary" 2 "--remove-caps works with the sliding boundary" "$vmo" optimize hand-default.mesh -o x.mesh --remove-caps 170 --fixed-boundary
   expect_fail "--remove-caps out of range" 2 "--remove-caps expects an angle in (0, 180) degrees" "$vmo" optimize hand-default.mesh -o x.mesh --remove-caps 180
   # A mesh with features: Edges and Corners come out of vmo mesh --features
   # and steer vmo optimize (corners stay, curve vertices slide along curves).
@@ -486,6 +487,7 @@ PY
 cp grid.off grid.orig
 if "$vmo" optimize grid.off -o grid-opt.off --report grid.json > out.txt 2> err.txt; then ok; else bad "optimize grid.off: $(cat err.txt)"; fi
 cmp -s grid.off grid.orig && ok || bad "the surface input was modified"
+expect_fail "--remove-caps on a surface" 2 "--remove-caps is for tetrahedral meshes; 'grid.off' is a triangle surface" "$vmo" optimize grid.off -o grid-caps.off --remove-caps 170
 python3 - <<'PY' && ok || bad "grid.off: vertices, faces or border not kept"
 import json
 def read(path):

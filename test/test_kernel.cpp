@@ -967,6 +967,21 @@ static void test_flat_cap_removed()
     }
     CHECK(r.max_distance_to_input_boundary < 1e-12);
   }
+  // The rule at cd, called directly: the cap's angle there is about 172
+  // degrees too; a bound above it keeps the cap.
+  {
+    std::vector<Vec3> p;
+    for(const auto& q : start) p.push_back(Vec3{q[0], q[1], q[2]});
+    const double at_cd = VMO::internal::dihedral_angle_at(c, d, a, b);
+    for(double far : {120.0, at_cd + 1})
+    {
+      std::vector<std::array<std::uint32_t, 3>> f = VMO::internal::surface_faces(tets);
+      std::vector<long long> none;
+      const auto taken = VMO::internal::removable_caps(p, tets, tets.size(), f, none, {}, {}, {1e300}, 170.0, far);
+      CHECK_MSG(taken.size() == (far == 120.0 ? 1u : 0u), "bound %g at cd (%g there): %zu caps taken", far, at_cd,
+                taken.size());
+    }
+  }
   // The boundary after the removal: the faces of each of the two others that
   // are not on cde, oriented outwards like the input's.
   std::vector<std::array<std::uint32_t, 3>> faces = VMO::internal::surface_faces(tets);

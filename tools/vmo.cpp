@@ -635,6 +635,8 @@ int run_optimize(Arguments args)
   }
   (void)mu_given;
   if(o.input.empty()) throw Usage_error("missing input mesh");
+  if(o.remove_caps > 0 && o.fixed_boundary)
+    throw Usage_error("--remove-caps works with the sliding boundary; drop --fixed-boundary or --remove-caps");
   check_output_path(o.input, o.output);
   if(!o.report.empty() && (o.report == o.input || VMO::IO::same_file(o.input, o.report)))
     throw Usage_error("the report '" + o.report + "' would overwrite the input");
@@ -645,7 +647,11 @@ int run_optimize(Arguments args)
 #endif
   check_output_format(o.output, false);
   Medit_mesh medit;
-  if(holds_surface(o.input, medit)) return optimize_surface(o, ::isatty(2));
+  if(holds_surface(o.input, medit))
+  {
+    if(o.remove_caps > 0) throw Usage_error("--remove-caps is for tetrahedral meshes; '" + o.input + "' is a triangle surface");
+    return optimize_surface(o, ::isatty(2));
+  }
   check_output_format(o.output, true);
   Tetrahedral_input in = read_tetrahedral_mesh(o.input, std::move(medit));
   const Optimize_outcome r = optimize_in_place(in.mesh, in.tets, o, ::isatty(2));

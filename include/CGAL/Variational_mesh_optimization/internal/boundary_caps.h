@@ -123,7 +123,10 @@ void boundary_without_caps(const Elements& elements, const std::vector<std::size
 /// the boundary a manifold surface with its patches and curves: both faces
 /// are outer boundary (of no other energy element) in one patch, ab is not a
 /// marked feature edge, cd is no boundary edge yet, acd and bcd are not
-/// boundary faces, and each of a, b, c, d keeps another element. A cap of
+/// boundary faces, each of a, b, c, d keeps another element, and the angle
+/// at cd is at least `min_far_angle` (the new boundary bends there by 180
+/// degrees less it; a flat cap with a over the middle of bcd has ~0 there,
+/// and taking it would fold the boundary onto itself). A cap of
 /// subdomain `element_subdomain[t]` (empty: all 0) is taken only while the
 /// volume taken from it stays within `room[s]`. Caps that the removals
 /// create are considered too. `faces` and `labels` (the boundary faces and
@@ -134,7 +137,7 @@ std::vector<Cap_removal> removable_caps(const std::vector<Vec3>& points, const E
                                         std::vector<long long>& labels,
                                         const std::vector<std::array<std::uint32_t, 2>>& marked_edges,
                                         const std::vector<std::uint32_t>& element_subdomain, std::vector<double> room,
-                                        double min_angle)
+                                        double min_angle, double min_far_angle)
 {
   using Key = std::array<std::uint32_t, 3>;
   using Edge = std::pair<std::uint32_t, std::uint32_t>;
@@ -213,6 +216,7 @@ std::vector<Cap_removal> removable_caps(const std::vector<Vec3>& points, const E
       if(cd != boundary_edges.end() && cd->second > 0) continue;
       if(boundary.count(acd) || boundary.count(bcd)) continue;
       if(uses[a] < 2 || uses[b] < 2 || uses[c] < 2 || uses[d] < 2) continue;
+      if(dihedral_angle_at(points[c], points[d], points[a], points[b]) < min_far_angle) continue;
       const Vec3 p[4] = {points[elements[r.element][0]], points[elements[r.element][1]], points[elements[r.element][2]],
                          points[elements[r.element][3]]};
       const double volume = std::abs(dot(p[1] - p[0], cross(p[2] - p[0], p[3] - p[0]))) / 6;
@@ -294,8 +298,9 @@ inline Optimization_result optimize_removing_caps(Compact_mesh<4>& mesh, const s
     std::vector<double> room = geometry.volume_room();
     if(room.empty()) room.assign(names.empty() ? 1 : names.size(), std::numeric_limits<double>::infinity());
     for(double& r : room) r *= 0.5;
-    const std::vector<Cap_removal> removals =
-      removable_caps(mesh.points, mesh.elements, count, faces, face_labels, boundary.marked_edges, subdomain, room, min_angle);
+    const std::vector<Cap_removal> removals = removable_caps(mesh.points, mesh.elements, count, faces, face_labels,
+                                                             boundary.marked_edges, subdomain, room, min_angle,
+                                                             180 - boundary.feature_angle);
     if(removals.empty() && round > 0) return result;
 
     // Energy elements first, then the caps taken, then the other elements

@@ -181,8 +181,7 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
   VMO::internal::Compact_mesh<4> mesh =
     VMO::internal::make_compact_mesh<4>(x, elements, number_of_energy_elements, motion);
   std::vector<Vec3>().swap(x);
-  if(remove_caps) elements.resize(number_of_energy_elements); // the cells in the complex, as numbered here
-  else std::vector<Kernel::Element_vertices>().swap(elements);
+  std::vector<Kernel::Element_vertices>().swap(elements);
   // Sliding: the facets in the complex are the input surface, one patch per
   // surface patch index (interfaces between subdomains included), the edges
   // in the complex the input curves, one per curve index; vertices of
@@ -280,7 +279,7 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
   }
   VMO::Optimization_result result;
   if(remove_caps)
-    result = VMO::internal::optimize_removing_caps(mesh, elements, cell_labels, true, cap_faces, boundary, *geometry,
+    result = VMO::internal::optimize_removing_caps(mesh, cell_labels, true, cap_faces, boundary, *geometry,
                                                    sliding, (std::max)(cap_angle, 180 - feature_angle), options);
   else
   {

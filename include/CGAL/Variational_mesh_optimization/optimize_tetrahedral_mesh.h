@@ -260,7 +260,7 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
   std::vector<std::array<std::uint32_t, 3>>().swap(boundary.faces); // Boundary_geometry has what it needs
   Optimization_result result;
   if(remove_caps)
-    result = internal::optimize_removing_caps(mesh, elements, tet_labels, has_tet_labels, cap_faces, boundary, *geometry,
+    result = internal::optimize_removing_caps(mesh, tet_labels, has_tet_labels, cap_faces, boundary, *geometry,
                                               sliding, (std::max)(cap_angle, 180 - feature_angle), options);
   else
   {

@@ -158,18 +158,29 @@ std::vector<Cap_removal> removable_caps(const std::vector<Vec3>& points, const E
   for(const auto& e : marked_edges) marked.push_back(edge(e[0], e[1]));
   std::sort(marked.begin(), marked.end());
 
-  // Energy elements by face, and per vertex, of those not taken out.
+  // Energy elements per vertex, and by face for the faces with three
+  // boundary vertices (the only ones that are or become boundary faces), of
+  // those not taken out.
+  std::vector<char> on_boundary(points.size(), 0);
+  for(const auto& f : faces)
+    for(std::uint32_t v : f) on_boundary[v] = 1;
   std::vector<std::pair<Key, std::uint32_t>> by_face;
-  by_face.reserve(4 * energy_count);
   std::vector<std::uint32_t> uses(points.size(), 0);
+  std::vector<std::uint32_t> on_surface; // energy elements with four boundary vertices
   for(std::size_t t = 0; t < energy_count; ++t)
   {
     const auto& c = elements[t];
+    int n = 0;
     for(int k = 0; k < 4; ++k)
     {
-      by_face.push_back({key(c[(k + 1) % 4], c[(k + 2) % 4], c[(k + 3) % 4]), std::uint32_t(t)});
       ++uses[c[k]];
+      n += on_boundary[c[k]];
     }
+    if(n == 4) on_surface.push_back(std::uint32_t(t));
+    if(n >= 3)
+      for(int k = 0; k < 4; ++k)
+        if(on_boundary[c[(k + 1) % 4]] && on_boundary[c[(k + 2) % 4]] && on_boundary[c[(k + 3) % 4]])
+          by_face.push_back({key(c[(k + 1) % 4], c[(k + 2) % 4], c[(k + 3) % 4]), std::uint32_t(t)});
   }
   std::sort(by_face.begin(), by_face.end());
   std::vector<char> taken(energy_count, 0);
@@ -187,7 +198,7 @@ std::vector<Cap_removal> removable_caps(const std::vector<Vec3>& points, const E
   {
     more = false;
     std::vector<Cap_removal> candidates;
-    for(std::size_t t = 0; t < energy_count; ++t)
+    for(std::uint32_t t : on_surface)
     {
       if(taken[t]) continue;
       const auto& c = elements[t];
@@ -244,38 +255,23 @@ std::vector<Cap_removal> removable_caps(const std::vector<Vec3>& points, const E
 
 // The run with remove_boundary_caps: takes the flat boundary caps out of the
 // energy (they stay as elements without energy, which the kernel keeps
-// positively oriented, so the mesh is valid with or without them), then runs;
-// twice more, as runs flatten other caps, and takes caps out a last time. The
-// boundary geometry, its classes and its input surfaces stay. `input` holds
-// the tetrahedra as the caller numbered them; the indices of those taken go
-// to result.removed_caps.
-inline Optimization_result optimize_removing_caps(Compact_mesh<4>& mesh, const std::vector<std::array<std::uint32_t, 4>>& input,
-                                     const std::vector<long long>& labels, bool has_labels,
-                                     std::vector<std::array<std::uint32_t, 3>>& faces,
-                                     const Boundary_description& boundary, Boundary_geometry& geometry,
-                                     Boundary_motion& sliding, double min_angle, const Kernel_options& options)
+// positively oriented, so the mesh is valid with or without them), then runs.
+// Runs flatten other caps: after each run it takes caps again and, if it took
+// any, runs again, three runs at most; the caps the third run leaves flat are
+// taken without another. The boundary geometry, its classes and its input surfaces stay. The indices
+// of the caps taken, as the caller numbered the elements, go to
+// result.removed_caps.
+inline Optimization_result optimize_removing_caps(Compact_mesh<4>& mesh, const std::vector<long long>& labels,
+                                                  bool has_labels, std::vector<std::array<std::uint32_t, 3>>& faces,
+                                                  const Boundary_description& boundary, Boundary_geometry& geometry,
+                                                  Boundary_motion& sliding, double min_angle,
+                                                  const Kernel_options& options)
 {
   Optimization_result result;
-  using Key = std::array<std::uint32_t, 4>;
-  auto sorted = [](Key k) {
-    std::sort(k.begin(), k.end());
-    return k;
-  };
   // The caller's index of each energy element (the compact mesh reordered them).
   std::size_t count = mesh.number_of_energy_elements;
-  std::vector<std::pair<Key, std::uint32_t>> by_vertices(input.size());
-  for(std::size_t t = 0; t < input.size(); ++t)
-  {
-    Key k;
-    for(int i = 0; i < 4; ++i) k[i] = mesh.position_of[input[t][i]];
-    by_vertices[t] = {sorted(k), std::uint32_t(t)};
-  }
-  std::sort(by_vertices.begin(), by_vertices.end());
-  std::vector<std::uint32_t> caller_index(count);
-  for(std::size_t e = 0; e < count; ++e)
-    caller_index[e] =
-      std::lower_bound(by_vertices.begin(), by_vertices.end(), std::make_pair(sorted(mesh.elements[e]), 0u))->second;
-  std::vector<std::pair<Key, std::uint32_t>>().swap(by_vertices);
+  std::vector<std::uint32_t> caller_index(mesh.element_origin.begin(),
+                                          mesh.element_origin.begin() + std::ptrdiff_t(count));
   // Subdomains numbered as subdomain_boundary_faces numbers them.
   std::vector<long long> names(labels);
   std::sort(names.begin(), names.end());

@@ -26,6 +26,7 @@ struct Compact_mesh
   std::size_t number_of_energy_elements = 0;
   std::vector<std::uint8_t> motion;
   std::vector<std::uint32_t> position_of; // original vertex index -> index in `points`
+  std::vector<std::uint32_t> element_origin; // index in `elements` -> original element index
 };
 
 inline std::uint64_t spread_bits_by_3(std::uint64_t v)
@@ -73,6 +74,7 @@ Compact_mesh<K> make_compact_mesh(const std::vector<Vec3>& points,
   }
   // Counting sort of each group of elements by its smallest new vertex index.
   m.elements.resize(elements.size());
+  m.element_origin.resize(elements.size());
   m.number_of_energy_elements = number_of_energy_elements;
   auto sort_group = [&](std::size_t begin, std::size_t end) {
     std::vector<std::uint32_t> start(n + 1, 0);
@@ -87,7 +89,9 @@ Compact_mesh<K> make_compact_mesh(const std::vector<Vec3>& points,
     {
       std::array<std::uint32_t, K> r;
       for(int k = 0; k < K; ++k) r[k] = m.position_of[elements[e][k]];
-      m.elements[begin + start[smallest(e)]++] = r;
+      const std::size_t slot = begin + start[smallest(e)]++;
+      m.elements[slot] = r;
+      m.element_origin[slot] = std::uint32_t(e);
     }
   };
   sort_group(0, number_of_energy_elements);

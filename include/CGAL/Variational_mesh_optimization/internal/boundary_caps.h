@@ -331,7 +331,8 @@ inline Optimization_result optimize_removing_caps(Compact_mesh<4>& mesh, const s
                              volume_subdomain);
     geometry.replace_volume_faces(volume_faces, volume_subdomain,
                                   volume_budget_weights(mesh.points, mesh.elements, energy));
-    if(round == runs) return result;
+    // After the time limit, caps are taken but no run starts.
+    if(round == runs || (round > 0 && result.code == TIME_LIMIT_REACHED)) return result;
     sliding.caps = cap_elements(mesh.elements, energy, faces);
     sliding.flat_caps = geometry.caps_kept_flat(mesh.elements, sliding.caps);
     Optimizer_kernel<Tetrahedron_element> kernel(mesh.points, mesh.elements, energy, mesh.motion, &sliding);

@@ -28,8 +28,9 @@ namespace CGAL {
 
 /// Improves the shape (and, with `mu < 1`, the size) of the tetrahedra of
 /// `c3t3` by the variational method of Jiao, Wang & Zha, moving vertices only:
-/// the triangulation keeps its combinatorics (but see `remove_outside_cells`),
-/// and every finite cell of the triangulation (in the complex or not) stays
+/// the triangulation keeps its combinatorics (but see `remove_outside_cells`;
+/// and with `remove_boundary_caps(A)` flat boundary caps leave the complex,
+/// their other facets joining it), and every finite cell of the triangulation (in the complex or not) stays
 /// positively oriented.
 ///
 /// The elements are the cells in the complex. Vertices of dimension 3 (inside

@@ -120,11 +120,15 @@ std::vector<Optimization_result::Subdomain_volume> subdomain_volumes(const std::
 /// projected back onto the input surface of their patch or the input polyline
 /// of their curve, unless `CGAL::parameters::do_project(false)`. Vertices `v`
 /// with `get(vertex_is_constrained_map, v)` true (a property map from the
-/// vertex index `std::size_t` to `bool`) always stay.
+/// vertex index `std::size_t` to `bool`) always stay. With
+/// `remove_boundary_caps(A)` and a sliding boundary, the caps flatter than A
+/// degrees at the edge of their two boundary faces leave the energy (see
+/// internal/boundary_caps.h); `result.removed_caps` lists them, and the mesh
+/// without them is the one the run improved (with them it is still valid).
 ///
 /// Named parameters: `VMO::parameters::mu`, `fixed_boundary`, `feature_angle`,
 /// `boundary_triangles`, `feature_edges`, `tetrahedron_subdomains`,
-/// `sizing_field`, `convergence_tolerance`, `worst_element_guard`,
+/// `sizing_field`, `remove_boundary_caps`, `convergence_tolerance`, `worst_element_guard`,
 /// `iteration_callback`, `energy_exponent`, `polish_worst_elements`,
 /// `direction_rule`, and CGAL's `number_of_iterations` (10),
 /// `maximum_running_time` (none), `vertex_is_constrained_map`, `do_project`

@@ -45,7 +45,6 @@ struct Cap_removal
   std::uint32_t element;             // index into the elements
   std::array<std::uint32_t, 2> edge; // ab, the edge of its two boundary faces
   std::array<std::uint32_t, 2> far;  // c, d
-  long long label;                   // patch label of abc and abd, now of acd and bcd
   double angle;                      // degrees, at ab
 };
 
@@ -212,7 +211,7 @@ std::vector<Cap_removal> removable_caps(const std::vector<Vec3>& points, const E
       for(int k = 0; k < 4; ++k)
         if(k != outer[0] && k != outer[1]) ab[m++] = c[k];
       const double angle = dihedral_angle_at(points[ab[0]], points[ab[1]], points[cv], points[dv]);
-      if(angle >= min_angle) candidates.push_back({std::uint32_t(t), {ab[0], ab[1]}, {cv, dv}, 0, angle});
+      if(angle >= min_angle) candidates.push_back({std::uint32_t(t), {ab[0], ab[1]}, {cv, dv}, angle});
     }
     std::sort(candidates.begin(), candidates.end(),
               [](const Cap_removal& x, const Cap_removal& y) { return x.angle > y.angle; });
@@ -234,11 +233,11 @@ std::vector<Cap_removal> removable_caps(const std::vector<Vec3>& points, const E
       const std::uint32_t s = element_subdomain.empty() ? 0 : element_subdomain[r.element];
       if(s >= room.size() || volume > room[s]) continue;
       room[s] -= volume;
-      r.label = boundary[abc];
+      const long long label = boundary[abc];
       boundary.erase(abc);
       boundary.erase(abd);
-      boundary[acd] = r.label;
-      boundary[bcd] = r.label;
+      boundary[acd] = label;
+      boundary[bcd] = label;
       boundary_edges[edge(a, b)] -= 2;
       boundary_edges[edge(c, d)] += 2;
       taken[r.element] = 1;
@@ -299,43 +298,49 @@ inline Optimization_result optimize_removing_caps(Compact_mesh<4>& mesh, const s
                                                              180 - boundary.feature_angle);
     if(removals.empty() && round > 0) return result;
 
-    // Energy elements first, then the caps taken, then the other elements
-    // without energy.
-    std::vector<char> taken(count, 0);
-    for(const Cap_removal& r : removals)
+    if(!removals.empty())
     {
-      taken[r.element] = 1;
-      result.removed_caps.push_back(caller_index[r.element]);
-    }
-    std::vector<std::array<std::uint32_t, 4>> reordered;
-    reordered.reserve(mesh.elements.size());
-    std::vector<long long> reordered_labels;
-    std::vector<std::uint32_t> reordered_index;
-    for(std::size_t e = 0; e < count; ++e)
-      if(!taken[e])
+      // Energy elements first, then the caps taken, then the other elements
+      // without energy.
+      std::vector<char> taken(count, 0);
+      for(const Cap_removal& r : removals)
       {
-        reordered.push_back(mesh.elements[e]);
-        reordered_index.push_back(caller_index[e]);
-        if(has_labels) reordered_labels.push_back(element_label[e]);
+        taken[r.element] = 1;
+        result.removed_caps.push_back(caller_index[r.element]);
       }
-    const std::size_t energy = reordered.size();
-    for(const Cap_removal& r : removals) reordered.push_back(mesh.elements[r.element]);
-    reordered.insert(reordered.end(), mesh.elements.begin() + std::ptrdiff_t(count), mesh.elements.end());
-    mesh.elements.swap(reordered);
-    mesh.number_of_energy_elements = count = energy;
-    caller_index.swap(reordered_index);
+      std::vector<std::array<std::uint32_t, 4>> reordered;
+      reordered.reserve(mesh.elements.size());
+      std::vector<long long> reordered_labels;
+      std::vector<std::uint32_t> reordered_index;
+      for(std::size_t e = 0; e < count; ++e)
+        if(!taken[e])
+        {
+          reordered.push_back(mesh.elements[e]);
+          reordered_index.push_back(caller_index[e]);
+          if(has_labels) reordered_labels.push_back(element_label[e]);
+        }
+      const std::size_t energy = reordered.size();
+      for(const Cap_removal& r : removals) reordered.push_back(mesh.elements[r.element]);
+      reordered.insert(reordered.end(), mesh.elements.begin() + std::ptrdiff_t(count), mesh.elements.end());
+      mesh.elements.swap(reordered);
+      mesh.number_of_energy_elements = count = energy;
+      caller_index.swap(reordered_index);
 
-    std::vector<std::array<std::uint32_t, 3>> volume_faces;
-    std::vector<std::uint32_t> volume_subdomain;
-    subdomain_boundary_faces(mesh.elements, energy, has_labels ? &reordered_labels : nullptr, volume_faces,
-                             volume_subdomain);
-    geometry.replace_volume_faces(volume_faces, volume_subdomain,
-                                  volume_budget_weights(mesh.points, mesh.elements, energy));
+      std::vector<std::array<std::uint32_t, 3>> volume_faces;
+      std::vector<std::uint32_t> volume_subdomain;
+      subdomain_boundary_faces(mesh.elements, energy, has_labels ? &reordered_labels : nullptr, volume_faces,
+                               volume_subdomain);
+      geometry.replace_volume_faces(volume_faces, volume_subdomain,
+                                    volume_budget_weights(mesh.points, mesh.elements, energy));
+    }
     // After the time limit, caps are taken but no run starts.
     if(round == runs || (round > 0 && result.code == TIME_LIMIT_REACHED)) return result;
-    sliding.caps = cap_elements(mesh.elements, energy, faces);
-    sliding.flat_caps = geometry.caps_kept_flat(mesh.elements, sliding.caps);
-    Optimizer_kernel<Tetrahedron_element> kernel(mesh.points, mesh.elements, energy, mesh.motion, &sliding);
+    if(!removals.empty())
+    {
+      sliding.caps = cap_elements(mesh.elements, count, faces);
+      sliding.flat_caps = geometry.caps_kept_flat(mesh.elements, sliding.caps);
+    }
+    Optimizer_kernel<Tetrahedron_element> kernel(mesh.points, mesh.elements, count, mesh.motion, &sliding);
     Optimization_result next = kernel.run(options);
     if(round == 0)
     {

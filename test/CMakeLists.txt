@@ -14,6 +14,8 @@ add_test(NAME surface COMMAND test_surface ${VMO_DATA_DIR})
 if(TARGET vmo)
   add_test(NAME command_line COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:vmo>
                                      ${CMAKE_CURRENT_BINARY_DIR}/cli_work ${VMO_DATA_DIR})
+  add_test(NAME file_safety COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/file_safety_test.sh $<TARGET_FILE:vmo>
+                                    ${CMAKE_CURRENT_BINARY_DIR}/file_safety_work)
 endif()
 
 if(VMO_BUILD_EXAMPLES)

@@ -158,7 +158,7 @@ expect_fail "malformed number" 1 "malformed.mesh:7: expected a number" "$vmo" op
 sed '7s/.*/1 0 +-1 0/' cube.mesh > signs.mesh
 expect_fail "two signs" 1 "signs.mesh:7: expected a number" "$vmo" optimize signs.mesh -o o.mesh
 head -n 20 cube.mesh > truncated.mesh
-expect_fail "truncated file" 1 "truncated.mesh:20: unexpected end of file" "$vmo" optimize truncated.mesh -o o.mesh
+expect_fail "truncated file" 1 "truncated.mesh:5: 27 vertices announced, but the rest of the file (126 characters) holds at most 15" "$vmo" optimize truncated.mesh -o o.mesh
 line=$(grep -n "^Tetrahedra" cube.mesh | cut -d: -f1)
 sed "$((line + 3))s/^[0-9]*/99/" cube.mesh > range.mesh
 expect_fail "index out of range" 1 "range.mesh:$((line + 3)): in Tetrahedra record 2 of 48 refers to vertex 99; vertices are numbered 1..27" "$vmo" optimize range.mesh -o o.mesh

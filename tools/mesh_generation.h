@@ -45,7 +45,7 @@
 #include <vector>
 #include <cctype>
 
-#include "surface_file_lines.h"
+#include "surface_file_scan.h"
 
 namespace vmo_tools {
 
@@ -86,16 +86,18 @@ inline std::size_t fill_holes(Surface& sm)
 inline Surface read_closed_surface(const std::string& file, bool close_holes = false)
 {
   Surface sm;
-  if(!read_surface(file, sm) || sm.is_empty())
+  // CGAL's readers trust the file: it is scanned first.
+  std::string ext = file.substr(file.find_last_of('.') == std::string::npos ? file.size() : file.find_last_of('.') + 1);
+  for(char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  const Surface_text_lines lines = scan_surface_file(file, ext);
+  if(lines.has_problem())
   {
-    // The text formats get the line of the first problem.
-    std::string ext = file.substr(file.find_last_of('.') == std::string::npos ? file.size() : file.find_last_of('.') + 1);
-    for(char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-    const Surface_text_lines lines = scan_surface_text(file, ext);
-    if(lines.problem_line > 0)
-      throw File_error(file + ":" + std::to_string(lines.problem_line) + ": cannot read a surface mesh: " + lines.problem);
-    throw File_error(file + ": cannot read a surface mesh (OFF, OBJ, PLY, STL; missing, malformed or empty file)");
+    Surface_text_lines said = lines;
+    said.problem = "cannot read a surface mesh: " + lines.problem;
+    throw File_error(said.message(file));
   }
+  if(!read_surface(file, sm) || sm.is_empty())
+    throw File_error(file + ": cannot read a surface mesh (OFF, OBJ, PLY, STL; missing, malformed or empty file)");
   if(!CGAL::is_triangle_mesh(sm)) throw File_error(file + ": the surface has faces that are not triangles");
   if(close_holes) fill_holes(sm);
   if(!CGAL::is_closed(sm))

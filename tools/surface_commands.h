@@ -9,7 +9,7 @@
 #include <CGAL/Variational_mesh_optimization/optimize_triangle_mesh.h>
 #include <CGAL/Variational_mesh_optimization/triangle_mesh_quality.h>
 
-#include "surface_file_lines.h"
+#include "surface_file_scan.h"
 
 #include <algorithm>
 #include <array>
@@ -85,22 +85,18 @@ inline Surface_input read_surface_input(const std::string& file)
     std::ifstream probe(file);
     if(!probe) throw File_error(file + ": cannot open the file");
   }
-  // The message for a problem found after reading: for the text formats,
-  // the strict scan's own finding (in the file's terms: OBJ counts from 1)
-  // with its line, else ours with the line of the record (the scan is done
-  // only when something is wrong).
+  // CGAL's readers trust the file: it is scanned first, and refused at its
+  // first problem with its line.
+  const Surface_text_lines lines = scan_surface_file(file, lower_extension(file));
+  if(lines.has_problem()) throw File_error(lines.message(file));
+  // The message for a problem found after reading: the line of the record
+  // in the text formats.
   auto located = [&](bool is_face, std::size_t index, const std::string& what) {
-    const Surface_text_lines lines = scan_surface_text(file, lower_extension(file));
-    if(lines.problem_line > 0) return File_error(file + ":" + std::to_string(lines.problem_line) + ": " + lines.problem);
     const std::vector<int>& at = is_face ? lines.face_lines : lines.vertex_lines;
     return File_error((index < at.size() ? file + ":" + std::to_string(at[index]) + ": " : file + ": ") + what);
   };
   if(!CGAL::IO::read_polygon_soup(file, points, polygons, CGAL::parameters::verbose(false)))
-  {
-    const Surface_text_lines lines = scan_surface_text(file, lower_extension(file));
-    if(lines.problem_line > 0) throw File_error(file + ":" + std::to_string(lines.problem_line) + ": " + lines.problem);
     throw File_error(file + ": cannot read it as " + lower_extension(file) + " (malformed, truncated or empty)");
-  }
   if(polygons.empty()) throw File_error(file + ": the file holds no faces");
   for(const auto& p : points)
   {
@@ -148,17 +144,24 @@ inline void write_surface_atomically(const std::string& file, const Surface_inpu
     CGAL::Variational_mesh_optimization::IO::write_medit_atomically(file, m);
     return;
   }
-  const std::string tmp = file + ".tmp." + std::to_string(::getpid()) + "." + lower_extension(file);
   std::vector<CGAL::Epick::Point_3> points;
   for(const auto& p : s.points) points.emplace_back(p[0], p[1], p[2]);
   std::vector<std::vector<std::size_t>> polygons;
   for(const auto& t : s.triangles) polygons.push_back({t[0], t[1], t[2]});
-  if(!CGAL::IO::write_polygon_soup(tmp, points, polygons, CGAL::parameters::stream_precision(17)) ||
-     std::rename(tmp.c_str(), file.c_str()) != 0)
-  {
-    std::remove(tmp.c_str());
-    throw File_error(file + ": cannot write");
-  }
+  const std::string format = lower_extension(file);
+  CGAL::Variational_mesh_optimization::IO::write_output(file, [&](std::ostream& out) {
+    // PLY and STL binary, as CGAL writes them to a file name.
+    const auto np = CGAL::parameters::stream_precision(17);
+    bool written = false;
+    if(format == "off") written = CGAL::IO::write_OFF(out, points, polygons, np);
+    else if(format == "obj") written = CGAL::IO::write_OBJ(out, points, polygons, np);
+    else
+    {
+      CGAL::IO::set_mode(out, CGAL::IO::BINARY);
+      written = format == "ply" ? CGAL::IO::write_PLY(out, points, polygons, np) : CGAL::IO::write_STL(out, points, polygons, np);
+    }
+    if(!written) throw File_error(file + ": cannot write it as " + format);
+  });
 }
 
 inline std::string json_surface_quality(const CGAL::Variational_mesh_optimization::Triangle_mesh_quality& q)

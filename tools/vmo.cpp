@@ -188,22 +188,7 @@ void print_quality(std::ostream& out, const VMO::Tetrahedral_mesh_quality& q)
 
 void write_text_atomically(const std::string& file, const std::string& text)
 {
-  const std::string tmp = file + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp);
-    out << text;
-    out.flush();
-    if(!out)
-    {
-      std::remove(tmp.c_str());
-      throw File_error(file + ": cannot write");
-    }
-  }
-  if(std::rename(tmp.c_str(), file.c_str()) != 0)
-  {
-    std::remove(tmp.c_str());
-    throw File_error(file + ": cannot write");
-  }
+  VMO::IO::write_output(file, [&](std::ostream& out) { out << text; });
 }
 
 const char* code_name(CGAL::Mesh_optimization_return_code c)
@@ -436,11 +421,24 @@ std::string json_report(const Optimize_options& o, const Optimize_outcome& r)
   return j.str();
 }
 
-void check_output_path(const std::string& input, const std::string& output)
+// The files a command writes must not overwrite its input nor each other,
+// under any spelling (a symbolic link, "./x", a hard link), and must be
+// writable kinds of file (not a directory); checked before any work.
+// Devices and pipes (-o /dev/null) may be named more than once.
+void check_output_paths(const std::string& input, const std::vector<std::pair<std::string, std::string>>& outputs)
 {
-  if(output.empty()) throw Usage_error("missing -o OUT");
-  if(output == input || VMO::IO::same_file(input, output))
-    throw Usage_error("the output '" + output + "' would overwrite the input; choose another name");
+  for(std::size_t i = 0; i < outputs.size(); ++i)
+  {
+    const auto& [role, file] = outputs[i];
+    if(file.empty()) throw Usage_error(role == "output" ? "missing -o OUT" : "missing " + role);
+    if(file == input || VMO::IO::same_file(input, file))
+      throw Usage_error("the " + role + " '" + file + "' would overwrite the input; choose another name");
+    const bool stream = VMO::IO::output_target(file) == VMO::IO::Output_target::STREAM;
+    for(std::size_t j = 0; j < i; ++j)
+      if(!stream && (file == outputs[j].second || VMO::IO::same_file(file, outputs[j].second)))
+        throw Usage_error("the " + role + " '" + file + "' and the " + outputs[j].first + " '" + outputs[j].second +
+                          "' are the same file; choose another name");
+  }
 }
 
 // Tetrahedral meshes are written as ASCII MEDIT whatever OUT is called:
@@ -637,9 +635,9 @@ int run_optimize(Arguments args)
   if(o.input.empty()) throw Usage_error("missing input mesh");
   if(o.remove_caps > 0 && o.fixed_boundary)
     throw Usage_error("--remove-caps works with the sliding boundary; drop --fixed-boundary or --remove-caps");
-  check_output_path(o.input, o.output);
-  if(!o.report.empty() && (o.report == o.input || VMO::IO::same_file(o.input, o.report)))
-    throw Usage_error("the report '" + o.report + "' would overwrite the input");
+  std::vector<std::pair<std::string, std::string>> outputs = {{"output", o.output}};
+  if(!o.report.empty()) outputs.push_back({"report", o.report});
+  check_output_paths(o.input, outputs);
 #ifdef CGAL_LINKED_WITH_TBB
   std::unique_ptr<tbb::global_control> threads;
   if(o.threads > 0)
@@ -816,7 +814,7 @@ int run_mesh(Arguments args)
   }
   if(input.empty()) throw Usage_error("missing input surface");
   if(tetgen && features) throw Usage_error("--features works with Mesh_3 only, not with --tetgen");
-  check_output_path(input, output);
+  check_output_paths(input, {{"output", output}});
   check_output_format(output, true);
   const Medit_mesh m = generate(input, size, tetgen, fill_holes, features);
   VMO::IO::write_medit_atomically(output, m);
@@ -906,6 +904,7 @@ int run_demo(Arguments args)
 
 int main(int argc, char** argv)
 {
+  VMO::IO::remove_temporary_output_on_signals();
   Arguments args;
   for(int i = 2; i < argc; ++i) args.a.push_back(argv[i]);
   const std::string command = argc > 1 ? argv[1] : "";

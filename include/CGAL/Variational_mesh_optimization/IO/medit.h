@@ -3,7 +3,13 @@
 // The reader keeps everything the writer needs to give back the same file
 // with new coordinates: vertex order, every element and every reference
 // number, and the sections it does not interpret (kept verbatim, in order).
-// Errors name the file, the line and the problem.
+// A section the reader interprets may come more than once (Tetrahedra split
+// in two, as the format allows): its records are appended in file order, and
+// the writer gives them as one section where the first one stood. A second
+// Vertices section is refused, as element indices could not tell which one
+// they count in. Counts are checked against what the rest of the file can
+// hold before anything is allocated. Errors name the file, the line and the
+// problem.
 #ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_IO_MEDIT_H
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_IO_MEDIT_H
 
@@ -17,6 +23,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <ostream>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -24,18 +31,11 @@
 #include <string_view>
 #include <vector>
 
-#include <sys/stat.h>
-#include <unistd.h>
+#include <CGAL/Variational_mesh_optimization/IO/output_file.h>
 
 namespace CGAL {
 namespace Variational_mesh_optimization {
 namespace IO {
-
-/// A problem with an input or output file; what() reads "FILE:LINE: problem".
-struct File_error : std::runtime_error
-{
-  using std::runtime_error::runtime_error;
-};
 
 struct Medit_mesh
 {
@@ -148,13 +148,27 @@ public:
       fail(tk.line, "expected a number " + context.str() + ", found '" + std::string(tk.text) + "'");
     return v;
   }
-  std::size_t count(const std::string& section)
+  // The number of records of a section of `tokens_per_record` tokens each,
+  // refused when the rest of the file is too short to hold them (each token
+  // takes a character and a separator), so a tiny file cannot make the
+  // reader allocate gigabytes.
+  std::size_t count(const std::string& section, std::size_t tokens_per_record)
   {
     const int line = done() ? last_line() : peek().line;
     const std::string what = "for the number of " + section;
     const long long n = integer({nullptr, 0, 0, what.c_str()});
     if(n < 0) fail(line, "negative number of " + section + ": " + std::to_string(n));
+    const std::size_t most = (remaining_characters() + 1) / (2 * tokens_per_record);
+    if(std::size_t(n) > most)
+      fail(line, std::to_string(n) + " " + section + " announced, but the rest of the file (" +
+                   std::to_string(remaining_characters()) + " characters) holds at most " + std::to_string(most) +
+                   " (" + std::to_string(tokens_per_record) + (tokens_per_record == 1 ? " number" : " numbers") + " each)");
     return std::size_t(n);
+  }
+  // Characters from the next token to the end of the text.
+  std::size_t remaining_characters() const
+  {
+    return done() ? 0 : text_.size() - std::size_t(next_.text.data() - text_.data());
   }
   // Reads a 1-based vertex index and returns it 0-based.
   int vertex_index(const Context& context, std::size_t number_of_vertices)
@@ -208,21 +222,22 @@ private:
   int last_line_ = 1;
 };
 
+// Appends a section of elements of N vertices and a reference each.
 template <std::size_t N>
 void read_elements(Reader& r, const char* name, std::size_t number_of_vertices,
                    std::vector<std::array<int, N>>& elements, std::vector<int>& references,
                    std::vector<int>* lines = nullptr)
 {
-  const std::size_t n = r.count(name);
-  elements.resize(n);
-  references.resize(n);
-  if(lines) lines->resize(n);
+  const std::size_t n = r.count(name, N + 1), first = elements.size();
+  elements.resize(first + n);
+  references.resize(first + n);
+  if(lines) lines->resize(first + n);
   for(std::size_t e = 0; e < n; ++e)
   {
     const Context context{name, e + 1, n};
-    if(lines) (*lines)[e] = r.done() ? r.last_line() : r.peek().line;
-    for(std::size_t k = 0; k < N; ++k) elements[e][k] = r.vertex_index(context, number_of_vertices);
-    references[e] = int(r.integer(context));
+    if(lines) (*lines)[first + e] = r.done() ? r.last_line() : r.peek().line;
+    for(std::size_t k = 0; k < N; ++k) elements[first + e][k] = r.vertex_index(context, number_of_vertices);
+    references[first + e] = int(r.integer(context));
   }
 }
 
@@ -242,6 +257,14 @@ inline std::string read_whole_file(const std::string& file)
   }
   if(in.bad()) throw File_error(file + ": cannot read: " + std::strerror(errno));
   return text;
+}
+
+// Whether `m` lists an interpreted section of this (lower-case) keyword.
+inline bool has_section(const Medit_mesh& m, const std::string& keyword)
+{
+  for(const auto& s : m.sections)
+    if(s.verbatim.empty() && lower(s.keyword) == keyword) return true;
+  return false;
 }
 
 } // namespace internal_medit
@@ -277,7 +300,7 @@ inline Medit_mesh read_medit(const std::string& file)
     else if(k == "vertices")
     {
       if(has_vertices) r.fail(token.line, "second Vertices section");
-      const std::size_t n = r.count("vertices");
+      const std::size_t n = r.count("vertices", 4);
       m.vertices.resize(n);
       m.vertex_references.resize(n);
       for(std::size_t v = 0; v < n; ++v)
@@ -302,18 +325,18 @@ inline Medit_mesh read_medit(const std::string& file)
       if(k == "edges") read_elements(r, "Edges", nv, m.edges, m.edge_references);
       if(k == "triangles") read_elements(r, "Triangles", nv, m.triangles, m.triangle_references, &m.triangle_lines);
       if(k == "tetrahedra") read_elements(r, "Tetrahedra", nv, m.tetrahedra, m.tetrahedron_references, &m.tetrahedron_lines);
-      m.sections.push_back({word, ""});
+      if(!has_section(m, k)) m.sections.push_back({word, ""});
     }
     else if(k == "corners" || k == "requiredvertices")
     {
       if(!has_vertices) r.fail(token.line, word + " before Vertices");
       std::vector<int>& list = k == "corners" ? m.corners : m.required_vertices;
       const char* name = k == "corners" ? "Corners" : "RequiredVertices";
-      const std::size_t n = r.count(name);
-      list.resize(n);
+      const std::size_t n = r.count(name, 1), first = list.size();
+      list.resize(first + n);
       for(std::size_t i = 0; i < n; ++i)
-        list[i] = r.vertex_index({name, i + 1, n}, m.vertices.size());
-      m.sections.push_back({name, ""});
+        list[first + i] = r.vertex_index({name, i + 1, n}, m.vertices.size());
+      if(!has_section(m, k)) m.sections.push_back({name, ""});
     }
     else if(k == "end") { ended = true; }
     else { m.sections.push_back({word, r.verbatim()}); }
@@ -376,70 +399,53 @@ inline std::vector<int> vertices_of_other_elements(const Medit_mesh& m, const st
   return vertices;
 }
 
-/// Writes `m` to `file` atomically: to a temporary file in the same folder,
-/// then renamed over `file`, so a failure leaves no partial output.
-inline void write_medit_atomically(const std::string& file, const Medit_mesh& m)
+/// Writes `m` as an ASCII MEDIT file to `out`.
+inline void write_medit(std::ostream& out, const Medit_mesh& m)
 {
-  const std::string tmp = file + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp);
-    if(!out) throw File_error(file + ": cannot write: " + std::strerror(errno));
-    out << "MeshVersionFormatted " << m.version << "\nDimension 3\n";
-    char buf[128];
-    auto write_elements = [&](const char* name, const auto& elems, const std::vector<int>& refs) {
-      out << name << "\n" << elems.size() << "\n";
-      for(std::size_t e = 0; e < elems.size(); ++e)
-      {
-        for(int v : elems[e]) out << v + 1 << ' ';
-        out << refs[e] << '\n';
-      }
-    };
-    for(const auto& s : m.sections)
+  out << "MeshVersionFormatted " << m.version << "\nDimension 3\n";
+  char buf[128];
+  auto write_elements = [&](const char* name, const auto& elems, const std::vector<int>& refs) {
+    out << name << "\n" << elems.size() << "\n";
+    for(std::size_t e = 0; e < elems.size(); ++e)
     {
-      const std::string k = internal_medit::lower(s.keyword);
-      if(k == "vertices")
-      {
-        out << "Vertices\n" << m.vertices.size() << "\n";
-        for(std::size_t v = 0; v < m.vertices.size(); ++v)
-        {
-          std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g %d\n", m.vertices[v][0], m.vertices[v][1],
-                        m.vertices[v][2], m.vertex_references[v]);
-          out << buf;
-        }
-      }
-      else if(k == "edges") write_elements("Edges", m.edges, m.edge_references);
-      else if(k == "triangles") write_elements("Triangles", m.triangles, m.triangle_references);
-      else if(k == "tetrahedra") write_elements("Tetrahedra", m.tetrahedra, m.tetrahedron_references);
-      else if(k == "corners" || k == "requiredvertices")
-      {
-        const std::vector<int>& list = k == "corners" ? m.corners : m.required_vertices;
-        out << s.keyword << "\n" << list.size() << "\n";
-        for(int v : list) out << v + 1 << '\n';
-      }
-      else out << s.keyword << "\n" << s.verbatim;
+      for(int v : elems[e]) out << v + 1 << ' ';
+      out << refs[e] << '\n';
     }
-    out << "End\n";
-    out.flush();
-    if(!out)
-    {
-      std::remove(tmp.c_str());
-      throw File_error(file + ": write failed");
-    }
-  }
-  if(std::rename(tmp.c_str(), file.c_str()) != 0)
+  };
+  for(const auto& s : m.sections)
   {
-    const std::string why = std::strerror(errno);
-    std::remove(tmp.c_str());
-    throw File_error(file + ": cannot rename the temporary output into place: " + why);
+    const std::string k = internal_medit::lower(s.keyword);
+    if(!s.verbatim.empty()) out << s.keyword << "\n" << s.verbatim;
+    else if(k == "vertices")
+    {
+      out << "Vertices\n" << m.vertices.size() << "\n";
+      for(std::size_t v = 0; v < m.vertices.size(); ++v)
+      {
+        std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g %d\n", m.vertices[v][0], m.vertices[v][1],
+                      m.vertices[v][2], m.vertex_references[v]);
+        out << buf;
+      }
+    }
+    else if(k == "edges") write_elements("Edges", m.edges, m.edge_references);
+    else if(k == "triangles") write_elements("Triangles", m.triangles, m.triangle_references);
+    else if(k == "tetrahedra") write_elements("Tetrahedra", m.tetrahedra, m.tetrahedron_references);
+    else if(k == "corners" || k == "requiredvertices")
+    {
+      const std::vector<int>& list = k == "corners" ? m.corners : m.required_vertices;
+      out << s.keyword << "\n" << list.size() << "\n";
+      for(int v : list) out << v + 1 << '\n';
+    }
+    else out << s.keyword << "\n"; // an uninterpreted section without records
   }
+  out << "End\n";
 }
 
-/// True if `a` and `b` name the same existing file.
-inline bool same_file(const std::string& a, const std::string& b)
+/// Writes `m` to `file` with `write_output`: atomically for a regular file
+/// (a temporary file renamed at the end, so a failure leaves no partial
+/// output), directly to a device or pipe.
+inline void write_medit_atomically(const std::string& file, const Medit_mesh& m)
 {
-  struct stat sa, sb;
-  if(::stat(a.c_str(), &sa) != 0 || ::stat(b.c_str(), &sb) != 0) return false;
-  return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+  write_output(file, [&](std::ostream& out) { write_medit(out, m); });
 }
 
 } // namespace IO

@@ -16,6 +16,9 @@ if(TARGET vmo)
                                      ${CMAKE_CURRENT_BINARY_DIR}/cli_work ${VMO_DATA_DIR})
   add_test(NAME file_safety COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/file_safety_test.sh $<TARGET_FILE:vmo>
                                     ${CMAKE_CURRENT_BINARY_DIR}/file_safety_work)
+  # Mutants of small valid files for every reader, under a memory limit and a timeout.
+  add_test(NAME fuzz_readers COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_readers.py $<TARGET_FILE:vmo>
+                                     ${CMAKE_CURRENT_BINARY_DIR}/fuzz_work ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_corpus)
 endif()
 
 if(VMO_BUILD_EXAMPLES)

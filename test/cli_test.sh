@@ -233,6 +233,12 @@ expect_fail "no tetrahedra" 1 "notets.mesh: the mesh has no tetrahedra" "$vmo" o
 [ -e o.mesh ] && bad "a failed run left o.mesh" || ok
 ls ./*.tmp.* > /dev/null 2>&1 && bad "a temporary file was left behind" || ok
 
+# --time-limit covers the set-up: a limit gone before the iterations begin
+# leaves the mesh as it is, and the summary and the report say so.
+if "$vmo" optimize cube.mesh -o cut.mesh --time-limit 1e-9 --report cut.json > out.txt 2> err.txt &&
+   grep -q "time limit reached in the set-up, no vertex moved (TIME_LIMIT_REACHED)" out.txt &&
+   python3 -c "import json; r = json.load(open('cut.json')); assert r['time_limit_in_set_up'] is True and r['history'] == []"
+then ok; else bad "--time-limit in the set-up: $(cat out.txt err.txt)"; fi
 # Zero iterations leave the mesh as it is (the end's polish of the worst
 # elements once ran anyway).
 if "$vmo" optimize cube.mesh -o zero.mesh --iterations 0 > out.txt 2> err.txt; then ok; else bad "--iterations 0: $(cat err.txt)"; fi

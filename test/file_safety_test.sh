@@ -13,12 +13,21 @@ failed=0
 ok() { passed=$((passed + 1)); }
 bad() { failed=$((failed + 1)); echo "FAILED: $*"; }
 
-# Runs a command under a 2 GB address-space limit and 60 s; expects exit
-# CODE and TEXT on stderr.
+# Runs a command under a 2 GB memory limit and 60 s; expects exit CODE and
+# TEXT on stderr. Under AddressSanitizer (ASAN_OPTIONS set), which reserves
+# terabytes of address space, the limit is the sanitizer's own.
+sanitized=${ASAN_OPTIONS:+yes}
+limited() {
+  if [ -n "$sanitized" ]; then
+    ASAN_OPTIONS="$ASAN_OPTIONS:hard_rss_limit_mb=2000:max_allocation_size_mb=2000" timeout 60 "$@"
+  else
+    (ulimit -v 2000000; timeout 60 "$@")
+  fi
+}
 expect() { # name, code, text, command...
   local name=$1 code=$2 text=$3
   shift 3
-  (ulimit -v 2000000; timeout 60 "$@") > out.txt 2> err.txt
+  limited "$@" > out.txt 2> err.txt
   local rc=$?
   if [ "$rc" -ne "$code" ]; then bad "$name: exit $rc, expected $code ($(head -c 300 err.txt))"; return; fi
   if [ -n "$text" ] && ! grep -qF -- "$text" err.txt; then bad "$name: message lacks '$text': $(head -c 300 err.txt)"; return; fi
@@ -177,14 +186,17 @@ int rename(const char* from, const char* to)
   return -1;
 }
 C
+preload=./raise_on_rename.so
+# A sanitized program needs the sanitizer's runtime first among preloaded libraries.
+[ -n "$sanitized" ] && preload="$(c++ -print-file-name=libasan.so) $preload"
 if cc -shared -fPIC -o raise_on_rename.so raise_on_rename.c 2> cc.txt; then
   for sig in INT TERM; do
-    (VMO_TEST_SIGNAL=$sig LD_PRELOAD=./raise_on_rename.so "$vmo" optimize whole.mesh -o interrupted.mesh; exit $?) > out.txt 2> err.txt
+    (VMO_TEST_SIGNAL=$sig LD_PRELOAD="$preload" "$vmo" optimize whole.mesh -o interrupted.mesh; exit $?) > out.txt 2> err.txt
     rc=$?
     [ "$rc" -ge 128 ] && ok || bad "interrupt ($sig): exit $rc, expected death by signal"
     [ -e interrupted.mesh ] && bad "interrupt ($sig): output written" || ok
     no_temporary_files "interrupt ($sig)"
-    (VMO_TEST_SIGNAL=$sig LD_PRELOAD=./raise_on_rename.so "$vmo" optimize whole.mesh -o interrupted.mesh --report r.json; exit $?) > out.txt 2> err.txt
+    (VMO_TEST_SIGNAL=$sig LD_PRELOAD="$preload" "$vmo" optimize whole.mesh -o interrupted.mesh --report r.json; exit $?) > out.txt 2> err.txt
     no_temporary_files "interrupt ($sig) with a report"
   done
 else

@@ -721,6 +721,35 @@ static void test_sliding_boundary_on_a_cube()
 // hands it to the kernel as a cap kept flat; with the guard and without it,
 // the cap keeps at least its own smallest angle and no tetrahedron is
 // inverted.
+// A time limit that has passed when the set-up ends stops the run before
+// its first measure: nothing moves, no iteration is reported (the callback
+// never runs), and the result says the set-up was cut.
+static void test_time_limit_in_set_up()
+{
+  Lattice m = jittered_lattice(4, 0.4);
+  const auto start = m.points;
+  int calls = 0;
+  std::function<bool(const VMO::Iteration_report&)> count = [&calls](const VMO::Iteration_report&) { return ++calls > 0; };
+  for(bool fixed : {true, false})
+  {
+    m.points = start;
+    calls = 0;
+    const VMO::Optimization_result r = VMO::optimize_tetrahedral_mesh(
+      m.points, m.tets,
+      VMO::parameters::iteration_callback(count).fixed_boundary(fixed).maximum_running_time(1e-12));
+    CHECK(r.code == CGAL::TIME_LIMIT_REACHED);
+    CHECK(r.time_limit_in_set_up);
+    CHECK(r.history.empty());
+    CHECK(calls == 0);
+    CHECK(m.points == start);
+  }
+  // A limit that leaves time for the set-up is not a set-up cut.
+  m.points = start;
+  const VMO::Optimization_result r =
+    VMO::optimize_tetrahedral_mesh(m.points, m.tets, CGAL::parameters::maximum_running_time(1000.0).number_of_iterations(2));
+  CHECK(!r.time_limit_in_set_up && r.history.size() == 3);
+}
+
 static void test_flat_cap_on_a_plane_face()
 {
   for(bool guard : {true, false})
@@ -1438,7 +1467,7 @@ static void test_time_limit()
   const VMO::Optimization_result none = VMO::optimize_tetrahedral_mesh(
     m.points, m.tets, CGAL::parameters::maximum_running_time(1e-9).number_of_iterations(5));
   CHECK(none.code == CGAL::TIME_LIMIT_REACHED);
-  CHECK(none.history.size() == 1);
+  CHECK(none.history.empty() && none.time_limit_in_set_up); // cut before the first measure
   CHECK(m.points == start);
   const VMO::Optimization_result all = VMO::optimize_tetrahedral_mesh(
     m.points, m.tets,
@@ -1830,6 +1859,7 @@ int main()
   test_lattice_optimization();
   test_laplacian_rule_keeps_validity();
   test_sliding_boundary_on_a_cube();
+  test_time_limit_in_set_up();
   test_largest_angle_edge();
   test_symmetric_eigen();
   test_boundary_classes_on_a_cone();

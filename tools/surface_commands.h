@@ -16,6 +16,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -149,6 +150,18 @@ inline void write_surface_atomically(const std::string& file, const Surface_inpu
   std::vector<std::vector<std::size_t>> polygons;
   for(const auto& t : s.triangles) polygons.push_back({t[0], t[1], t[2]});
   const std::string format = lower_extension(file);
+  // STL holds 32-bit floats: a larger coordinate would be written as an
+  // infinity, a file nobody can read back.
+  if(format == "stl")
+    for(std::size_t v = 0; v < s.points.size(); ++v)
+      for(int c = 0; c < 3; ++c)
+        if(!(std::abs(s.points[v][c]) <= double(std::numeric_limits<float>::max())))
+        {
+          char value[32];
+          std::snprintf(value, sizeof value, "%g", s.points[v][c]);
+          throw File_error(file + ": vertex " + std::to_string(v) + " has a coordinate (" + value +
+                           ") beyond the 32-bit floats of STL; write .off, .obj or .ply instead");
+        }
   CGAL::Variational_mesh_optimization::IO::write_output(file, [&](std::ostream& out) {
     // PLY and STL binary, as CGAL writes them to a file name.
     const auto np = CGAL::parameters::stream_precision(17);
@@ -164,6 +177,59 @@ inline void write_surface_atomically(const std::string& file, const Surface_inpu
   });
 }
 
+/// `text` as a JSON string: quoted, with quotes, backslashes and control
+/// characters escaped (file names may hold any of them).
+inline std::string json_string(const std::string& text)
+{
+  std::string q = "\"";
+  for(const char c : text)
+  {
+    if(c == '"' || c == '\\') { q += '\\'; q += c; }
+    else if(static_cast<unsigned char>(c) < 0x20)
+    {
+      char code[8];
+      std::snprintf(code, sizeof code, "\\u%04x", c);
+      q += code;
+    }
+    else q += c;
+  }
+  return q + "\"";
+}
+
+/// `json` with every non-finite number (printed as inf, -inf, nan, -nan)
+/// outside strings replaced by null: JSON has no such numbers, and a
+/// measure of a degenerate element (an infinite aspect ratio) has no value.
+inline std::string json_with_null_for_non_finite(const std::string& json)
+{
+  std::string out;
+  out.reserve(json.size());
+  bool in_string = false;
+  for(std::size_t i = 0; i < json.size(); ++i)
+  {
+    const char c = json[i];
+    if(in_string)
+    {
+      out += c;
+      if(c == '\\' && i + 1 < json.size()) out += json[++i];
+      else if(c == '"') in_string = false;
+      continue;
+    }
+    if(c == '"') { in_string = true; out += c; continue; }
+    std::size_t j = i + (c == '-' ? 1 : 0);
+    const bool word = json.compare(j, 3, "inf") == 0 || json.compare(j, 3, "nan") == 0;
+    if(word && (i == 0 || !std::isalnum(static_cast<unsigned char>(json[i - 1]))))
+    {
+      j += 3;
+      while(j < json.size() && (std::isalnum(static_cast<unsigned char>(json[j])) || json[j] == '(' || json[j] == ')')) ++j;
+      out += "null";
+      i = j - 1;
+      continue;
+    }
+    out += c;
+  }
+  return out;
+}
+
 inline std::string json_surface_quality(const CGAL::Variational_mesh_optimization::Triangle_mesh_quality& q)
 {
   std::ostringstream o;
@@ -176,7 +242,7 @@ inline std::string json_surface_quality(const CGAL::Variational_mesh_optimizatio
     << ", \"angle_histogram_10_degree_bins\": [";
   for(std::size_t i = 0; i < q.angle_histogram.size(); ++i) o << (i ? ", " : "") << q.angle_histogram[i];
   o << "]}";
-  return o.str();
+  return json_with_null_for_non_finite(o.str());
 }
 
 inline void print_surface_quality(std::ostream& out, const CGAL::Variational_mesh_optimization::Triangle_mesh_quality& q)

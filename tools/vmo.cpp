@@ -164,7 +164,7 @@ std::string json_quality(const VMO::Tetrahedral_mesh_quality& q)
     << ", \"inverted_or_flat\": " << q.inverted_or_flat << ", \"dihedral_histogram_10_degree_bins\": [";
   for(std::size_t i = 0; i < q.dihedral_histogram.size(); ++i) o << (i ? ", " : "") << q.dihedral_histogram[i];
   o << "]}";
-  return o.str();
+  return vmo_tools::json_with_null_for_non_finite(o.str());
 }
 
 void print_quality(std::ostream& out, const VMO::Tetrahedral_mesh_quality& q)
@@ -236,7 +236,25 @@ struct Optimize_options
   double deviation_tolerance = 0.05; // fraction of the mean edge length of the input boundary
   std::string sizing = "neighbours"; // or "uniform", or an edge length
   double remove_caps = 0; // degrees; 0: connectivity kept
+  // --time-limit counts from here: the input has been read (set when it is).
+  std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+  // What is left of --time-limit for the optimizer (0: no limit); a little
+  // more than nothing when it has passed, so that the optimizer stops at once.
+  double time_left() const
+  {
+    if(time_limit <= 0) return 0;
+    const double spent = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return std::max(time_limit - spent, 1e-9);
+  }
 };
+
+// "3 iterations (MAX_ITERATION_NUMBER_REACHED)", or what the time limit cut.
+std::string iterations_summary(const VMO::Optimization_result& result, const char* code)
+{
+  if(result.time_limit_in_set_up) return "time limit reached in the set-up, no vertex moved (" + std::string(code) + ")";
+  const int n = std::max(0, int(result.history.size()) - 1);
+  return std::to_string(n) + (n == 1 ? " iteration (" : " iterations (") + code + ")";
+}
 
 struct Optimize_outcome
 {
@@ -363,7 +381,7 @@ Optimize_outcome optimize_in_place(Medit_mesh& mesh, std::vector<std::array<int,
               .remove_boundary_caps(o.remove_caps)
               .iteration_callback(callback)
               .number_of_iterations(o.iterations)
-              .maximum_running_time(o.time_limit)
+              .maximum_running_time(o.time_left())
               .do_project(o.project)
               .vertex_is_constrained_map(CGAL::make_property_map(constrained));
   const auto start = std::chrono::steady_clock::now();
@@ -385,13 +403,15 @@ std::string json_report(const Optimize_options& o, const Optimize_outcome& r)
   std::ostringstream j;
   j.precision(10);
   const auto& res = r.result;
-  j << "{\n  \"input\": \"" << o.input << "\",\n  \"output\": \"" << o.output << "\",\n  \"mu\": " << o.mu
+  j << "{\n  \"input\": " << vmo_tools::json_string(o.input) << ",\n  \"output\": " << vmo_tools::json_string(o.output)
+    << ",\n  \"mu\": " << o.mu
     << ",\n  \"iterations_requested\": " << o.iterations << ",\n  \"fixed_boundary\": "
     << (o.fixed_boundary ? "true" : "false") << ",\n  \"projection\": " << (o.project ? "true" : "false")
     << ",\n  \"feature_angle\": " << o.feature_angle << ",\n  \"surface_tolerance\": " << o.surface_tolerance
     << ",\n  \"volume_tolerance\": " << o.volume_tolerance
     << ",\n  \"deviation_tolerance\": " << o.deviation_tolerance << ",\n  \"sizing\": \"" << o.sizing
-    << "\",\n  \"return_code\": \"" << code_name(res.code) << "\",\n  \"seconds\": " << r.seconds
+    << "\",\n  \"return_code\": \"" << code_name(res.code)
+    << "\",\n  \"time_limit_in_set_up\": " << (res.time_limit_in_set_up ? "true" : "false") << ",\n  \"seconds\": " << r.seconds
     << ",\n  \"vertices\": {\"free\": " << res.free_vertices << ", \"surface\": " << res.surface_vertices
     << ", \"curve\": " << res.curve_vertices << ", \"fixed\": " << res.fixed_vertices << "}"
     << ",\n  \"caps\": " << r.caps << ",\n  \"caps_kept_flat\": " << res.caps_kept_flat
@@ -418,7 +438,7 @@ std::string json_report(const Optimize_options& o, const Optimize_outcome& r)
       << ", \"moved_vertices\": " << h.moved_vertices << ", \"seconds\": " << h.seconds << "}";
   }
   j << "\n  ]\n}\n";
-  return j.str();
+  return vmo_tools::json_with_null_for_non_finite(j.str());
 }
 
 // The files a command writes must not overwrite its input nor each other,
@@ -485,9 +505,10 @@ struct Arguments
 };
 
 // vmo optimize on a triangle surface.
-int optimize_surface(const Optimize_options& o, bool progress)
+int optimize_surface(Optimize_options o, bool progress)
 {
   vmo_tools::Surface_input s = vmo_tools::read_surface_input(o.input);
+  o.start = std::chrono::steady_clock::now();
   const std::vector<std::array<double, 3>> start = s.points;
   const VMO::Triangle_mesh_quality before = VMO::triangle_mesh_quality(s.points, s.triangles);
   // A MEDIT surface's references: patches, feature edges, corners.
@@ -514,7 +535,7 @@ int optimize_surface(const Optimize_options& o, bool progress)
               .deviation_tolerance(o.deviation_tolerance)
               .iteration_callback(callback)
               .number_of_iterations(o.iterations)
-              .maximum_running_time(o.time_limit)
+              .maximum_running_time(o.time_left())
               .do_project(o.project)
               .vertex_is_constrained_map(CGAL::make_property_map(constrained));
   const auto t0 = std::chrono::steady_clock::now();
@@ -535,13 +556,15 @@ int optimize_surface(const Optimize_options& o, bool progress)
   {
     std::ostringstream j;
     j.precision(10);
-    j << "{\n  \"input\": \"" << o.input << "\",\n  \"output\": \"" << o.output << "\",\n  \"element\": \"triangle\""
+    j << "{\n  \"input\": " << vmo_tools::json_string(o.input) << ",\n  \"output\": " << vmo_tools::json_string(o.output)
+      << ",\n  \"element\": \"triangle\""
       << ",\n  \"mu\": " << o.mu << ",\n  \"iterations_requested\": " << o.iterations
       << ",\n  \"fixed_boundary\": " << (o.fixed_boundary ? "true" : "false")
       << ",\n  \"projection\": " << (o.project ? "true" : "false") << ",\n  \"feature_angle\": " << o.feature_angle
       << ",\n  \"surface_tolerance\": " << o.surface_tolerance << ",\n  \"deviation_tolerance\": " << o.deviation_tolerance
       << ",\n  \"sizing\": \"" << o.sizing << "\",\n  \"return_code\": \"" << code_name(result.code)
-      << "\",\n  \"seconds\": " << seconds << ",\n  \"vertices\": {\"surface\": " << result.surface_vertices
+      << "\",\n  \"time_limit_in_set_up\": " << (result.time_limit_in_set_up ? "true" : "false")
+      << ",\n  \"seconds\": " << seconds << ",\n  \"vertices\": {\"surface\": " << result.surface_vertices
       << ", \"curve\": " << result.curve_vertices << ", \"fixed\": " << result.fixed_vertices << "}"
       << ",\n  \"bounding_box_diagonal\": " << diagonal
       << ",\n  \"max_distance_to_input\": " << result.max_distance_to_input_boundary
@@ -556,11 +579,10 @@ int optimize_surface(const Optimize_options& o, bool progress)
         << ", \"moved_vertices\": " << h.moved_vertices << ", \"seconds\": " << h.seconds << "}";
     }
     j << "\n  ]\n}\n";
-    write_text_atomically(o.report, j.str());
+    write_text_atomically(o.report, vmo_tools::json_with_null_for_non_finite(j.str()));
   }
-  const int surface_iterations = int(result.history.size()) - 1;
-  std::printf("%s: %zu triangles, %d iteration%s (%s) in %.2f s\n", o.output.c_str(), s.triangles.size(),
-              surface_iterations, surface_iterations == 1 ? "" : "s", code_name(result.code), seconds);
+  std::printf("%s: %zu triangles, %s in %.2f s\n", o.output.c_str(), s.triangles.size(),
+              iterations_summary(result, code_name(result.code)).c_str(), seconds);
   std::printf("min angle %.2f -> %.2f, max angle %.2f -> %.2f, flipped triangles %zu\n", before.min_angle,
               after.min_angle, before.max_angle, after.max_angle, flipped);
   std::printf("vertices: %zu on the surface, %zu on feature curves, %zu fixed; largest distance to the input %.3g "
@@ -652,12 +674,12 @@ int run_optimize(Arguments args)
   }
   check_output_format(o.output, true);
   Tetrahedral_input in = read_tetrahedral_mesh(o.input, std::move(medit));
+  o.start = std::chrono::steady_clock::now();
   const Optimize_outcome r = optimize_in_place(in.mesh, in.tets, o, ::isatty(2));
   VMO::IO::write_medit_atomically(o.output, in.mesh);
   if(!o.report.empty()) write_text_atomically(o.report, json_report(o, r));
-  const int iterations = int(r.result.history.size()) - 1;
-  std::printf("%s: %zu tetrahedra, %d iteration%s (%s) in %.2f s\n", o.output.c_str(), in.tets.size(), iterations,
-              iterations == 1 ? "" : "s", code_name(r.result.code), r.seconds);
+  std::printf("%s: %zu tetrahedra, %s in %.2f s\n", o.output.c_str(), in.tets.size(),
+              iterations_summary(r.result, code_name(r.result.code)).c_str(), r.seconds);
   if(o.remove_caps > 0)
     std::printf("%zu boundary caps removed (%zu tetrahedra before)\n", r.result.removed_caps.size(), r.tetrahedra_before);
   std::printf("min dihedral %.2f -> %.2f, max dihedral %.2f -> %.2f\n", r.before.min_dihedral_angle,

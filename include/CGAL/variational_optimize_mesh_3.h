@@ -192,7 +192,8 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
   VMO::internal::Boundary_description boundary;
   std::vector<std::array<std::uint32_t, 3>> cap_faces;
   std::vector<long long> cell_labels; // subdomain numbers of complex_cells
-  if(!fixed)
+  const bool out_of_time = options.time_is_up(); // the boundary geometry is the longest phase
+  if(!fixed && !out_of_time)
   {
     boundary.feature_angle = feature_angle;
     boundary.detect_feature_edges = false;
@@ -279,7 +280,8 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     sliding.concurrent_step_fits = [g](const std::vector<Vec3>& moves) { return g->concurrent_step_fits(moves); };
   }
   VMO::Optimization_result result;
-  if(remove_caps)
+  if(out_of_time) result = VMO::internal::time_limit_in_set_up();
+  else if(remove_caps)
     result = VMO::internal::optimize_removing_caps(mesh, cell_labels, true, cap_faces, boundary, *geometry,
                                                    sliding, (std::max)(cap_angle, 180 - feature_angle), options);
   else

@@ -230,7 +230,8 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
   std::vector<Vec3>().swap(x);
   std::unique_ptr<internal::Boundary_geometry> geometry;
   internal::Boundary_motion sliding;
-  if(!fixed)
+  const bool out_of_time = options.time_is_up(); // the boundary geometry is the longest phase
+  if(!fixed && !out_of_time)
   {
     for(auto& f : boundary.faces)
       for(std::uint32_t& v : f) v = mesh.position_of[v];
@@ -263,7 +264,8 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
   if(remove_caps) cap_faces = boundary.faces;
   std::vector<std::array<std::uint32_t, 3>>().swap(boundary.faces); // Boundary_geometry has what it needs
   Optimization_result result;
-  if(remove_caps)
+  if(out_of_time) result = internal::time_limit_in_set_up();
+  else if(remove_caps)
     result = internal::optimize_removing_caps(mesh, tet_labels, has_tet_labels, cap_faces, boundary, *geometry,
                                               sliding, (std::max)(cap_angle, 180 - feature_angle), options);
   else

@@ -288,6 +288,7 @@ Optimization_result optimize_triangle_mesh(PointRange& points, const TriangleRan
     for(std::uint32_t& v : f) v = mesh.position_of[v];
   for(auto& e : boundary.marked_edges)
     for(std::uint32_t& v : e) v = mesh.position_of[v];
+  if(options.time_is_up()) return internal::time_limit_in_set_up(); // before the longest phase; no vertex moved
   internal::Boundary_geometry geometry(mesh.points, boundary, mesh.motion);
   std::vector<std::array<std::uint32_t, 3>>().swap(boundary.faces);
   internal::Boundary_motion sliding;

@@ -62,7 +62,10 @@ enum class Direction_rule
 struct Optimization_result
 {
   Mesh_optimization_return_code code = MESH_OPTIMIZATION_UNKNOWN_ERROR;
-  std::vector<Iteration_report> history;
+  std::vector<Iteration_report> history; ///< empty when the time limit passed in the set-up
+  /// True when `maximum_running_time` passed before the iterations began
+  /// (code TIME_LIMIT_REACHED): no vertex moved.
+  bool time_limit_in_set_up = false;
   std::size_t working_memory_bytes = 0; ///< scratch held by the kernel during the run, beyond the mesh arrays
   /// Largest distance from a surface or curve vertex to its input geometry (0 with a fixed boundary).
   double max_distance_to_input_boundary = 0;
@@ -116,6 +119,13 @@ struct Kernel_options
   // give or take its first iteration.
   double time_limit = 0;
   std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+  // Whether the limit has passed: the front ends ask between the phases of
+  // their set-up (on millions of elements the boundary geometry alone takes
+  // seconds), and the run before its first measure.
+  bool time_is_up() const
+  {
+    return time_limit > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >= time_limit;
+  }
   double convergence = 1e-4;       // relative decrease of energy below which the run stops
   bool worst_element_guard = true; // never lower the worst angle among movable elements
   double keep_fraction = 0.1;      // an element keeps at least this fraction of its size in a step
@@ -187,6 +197,15 @@ struct Boundary_motion
   std::vector<std::uint32_t> flat_caps;
 };
 
+// The result of a run the time limit cut before its first iteration.
+inline Optimization_result time_limit_in_set_up()
+{
+  Optimization_result result;
+  result.code = TIME_LIMIT_REACHED;
+  result.time_limit_in_set_up = true;
+  return result;
+}
+
 template <class Element>
 class Optimizer_kernel
 {
@@ -238,6 +257,7 @@ public:
     auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
     opt_ = options;
     Optimization_result result;
+    if(opt_.time_is_up()) return time_limit_in_set_up();
     const std::size_t n = x_.size();
     direction_.assign(n, Vec3{0, 0, 0});
     hessian_.assign(n, Sym3{0, 0, 0, 0, 0, 0});

@@ -5,6 +5,7 @@
 #include <CGAL/Variational_mesh_optimization/optimize_tetrahedral_mesh.h>
 #include <CGAL/Variational_mesh_optimization/tetrahedral_mesh_quality.h>
 #include <CGAL/Variational_mesh_optimization/optimize_triangle_mesh.h>
+#include <CGAL/Variational_mesh_optimization/triangle_mesh_quality.h>
 
 #include "test_support.h"
 
@@ -1741,6 +1742,82 @@ static int count_flipped(const Surface& start, const Surface& end)
 
 // On a jittered icosphere: no flip, vertices stay on the input triangles,
 // the worst angles improve, the energy decreases, for both energies.
+// Results do not depend on the units: a mesh scaled by 10^k, and moved far
+// from the origin, ends with the worst angles it ends with at unit size
+// (rounding differs, so within a small tolerance), valid, with its fixed
+// vertices exactly in place and its quality measured the same before.
+static void test_results_do_not_depend_on_units()
+{
+  const Lattice lattice = jittered_lattice(4, 0.4);
+  const Surface sphere = jittered_sphere(2, 0.35);
+  auto moved = [](auto points, double scale, double offset) {
+    for(auto& p : points)
+      for(double& c : p) c = c * scale + offset * scale;
+    return points;
+  };
+  for(bool fixed : {true, false})
+  {
+    Lattice unit = lattice;
+    const VMO::Tetrahedral_mesh_quality q0 = VMO::tetrahedral_mesh_quality(unit.points, unit.tets);
+    const VMO::Optimization_result r0 = VMO::optimize_tetrahedral_mesh(
+      unit.points, unit.tets, VMO::parameters::fixed_boundary(fixed).number_of_iterations(10));
+    const VMO::Tetrahedral_mesh_quality q1 = VMO::tetrahedral_mesh_quality(unit.points, unit.tets);
+    Surface unit_sphere = sphere;
+    VMO::optimize_triangle_mesh(unit_sphere.points, unit_sphere.triangles, CGAL::parameters::number_of_iterations(10));
+    const VMO::Triangle_mesh_quality s0 = VMO::triangle_mesh_quality(sphere.points, sphere.triangles);
+    const VMO::Triangle_mesh_quality s1 = VMO::triangle_mesh_quality(unit_sphere.points, unit_sphere.triangles);
+    for(double scale : {1e-300, 1e-60, 1e-20, 1e20, 1e60, 1e150, 1e300})
+      for(double offset : {0.0, 1e7})
+      {
+        // Far from the origin the input itself is rounded at the offset's magnitude.
+        const double ratio_tolerance = offset == 0 ? 1e-9 : 1e-5, angle_tolerance = offset == 0 ? 1e-9 : 1e-5;
+        Lattice m = lattice;
+        m.points = moved(lattice.points, scale, offset);
+        const auto start = m.points;
+        const VMO::Tetrahedral_mesh_quality before = VMO::tetrahedral_mesh_quality(m.points, m.tets);
+        CHECK_MSG(std::abs(before.min_dihedral_angle - q0.min_dihedral_angle) < angle_tolerance &&
+                    std::abs(before.max_dihedral_angle - q0.max_dihedral_angle) < angle_tolerance &&
+                    std::abs(before.volume_ratio / q0.volume_ratio - 1) < ratio_tolerance,
+                  "scale %g offset %g: quality before %.6f/%.6f volume ratio %.9g, at unit size %.6f/%.6f %.9g", scale,
+                  offset, before.min_dihedral_angle, before.max_dihedral_angle, before.volume_ratio,
+                  q0.min_dihedral_angle, q0.max_dihedral_angle, q0.volume_ratio);
+        const VMO::Optimization_result r = VMO::optimize_tetrahedral_mesh(
+          m.points, m.tets, VMO::parameters::fixed_boundary(fixed).number_of_iterations(10));
+        const VMO::Tetrahedral_mesh_quality after = VMO::tetrahedral_mesh_quality(m.points, m.tets);
+        CHECK(after.inverted_or_flat == 0);
+        CHECK_MSG(std::abs(after.min_dihedral_angle - q1.min_dihedral_angle) < 2 &&
+                    std::abs(after.max_dihedral_angle - q1.max_dihedral_angle) < 2 &&
+                    r.history.size() + 2 >= r0.history.size(),
+                  "%s, scale %g offset %g: %.3f/%.3f after %zu iterations, at unit size %.3f/%.3f after %zu",
+                  fixed ? "fixed" : "sliding", scale, offset, after.min_dihedral_angle, after.max_dihedral_angle,
+                  r.history.size() - 1, q1.min_dihedral_angle, q1.max_dihedral_angle, r0.history.size() - 1);
+        bool kept = true;
+        for(std::size_t v = 0; v < m.points.size(); ++v)
+        {
+          bool corner = true;
+          for(int c = 0; c < 3; ++c) corner = corner && (lattice.points[v][c] == 0 || lattice.points[v][c] == 4);
+          if((fixed ? VMO::boundary_vertices(m.points.size(), m.tets)[v] : corner) && m.points[v] != start[v]) kept = false;
+        }
+        CHECK_MSG(kept, "scale %g offset %g: a vertex that must stay moved", scale, offset);
+        if(fixed) continue; // the surface once is enough
+        Surface s = sphere;
+        s.points = moved(sphere.points, scale, offset);
+        const auto surface_start = s.points;
+        const VMO::Triangle_mesh_quality sb = VMO::triangle_mesh_quality(s.points, s.triangles);
+        CHECK_MSG(std::abs(sb.min_angle - s0.min_angle) < angle_tolerance && std::abs(sb.area_ratio / s0.area_ratio - 1) < ratio_tolerance,
+                  "surface, scale %g offset %g: quality before %.6f area ratio %.9g, at unit size %.6f %.9g", scale,
+                  offset, sb.min_angle, sb.area_ratio, s0.min_angle, s0.area_ratio);
+        VMO::optimize_triangle_mesh(s.points, s.triangles, CGAL::parameters::number_of_iterations(10));
+        const VMO::Triangle_mesh_quality sa = VMO::triangle_mesh_quality(s.points, s.triangles);
+        CHECK_MSG(std::abs(sa.min_angle - s1.min_angle) < 2 && std::abs(sa.max_angle - s1.max_angle) < 2 &&
+                    VMO::flipped_triangles(surface_start, s.points, s.triangles) == 0,
+                  "surface, scale %g offset %g: %.3f/%.3f, at unit size %.3f/%.3f, %zu flipped", scale, offset,
+                  sa.min_angle, sa.max_angle, s1.min_angle, s1.max_angle,
+                  VMO::flipped_triangles(surface_start, s.points, s.triangles));
+      }
+  }
+}
+
 static void test_surface_sphere()
 {
   const Surface start = jittered_sphere(3, 0.35);
@@ -1860,6 +1937,7 @@ int main()
   test_laplacian_rule_keeps_validity();
   test_sliding_boundary_on_a_cube();
   test_time_limit_in_set_up();
+  test_results_do_not_depend_on_units();
   test_largest_angle_edge();
   test_symmetric_eigen();
   test_boundary_classes_on_a_cone();

@@ -266,7 +266,7 @@ inline double diagonal_of(const std::vector<std::array<double, 3>>& points)
   std::array<double, 3> lo = points.front(), hi = points.front();
   for(const auto& p : points)
     for(int c = 0; c < 3; ++c) { lo[c] = std::min(lo[c], p[c]); hi[c] = std::max(hi[c], p[c]); }
-  return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  return std::hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]); // no overflow for coordinates past 1e154
 }
 
 } // namespace vmo_tools

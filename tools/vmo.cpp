@@ -351,10 +351,7 @@ Optimize_outcome optimize_in_place(Medit_mesh& mesh, std::vector<std::array<int,
   r.before = VMO::tetrahedral_mesh_quality(mesh.vertices, tets);
   r.before_movable = movable_quality(mesh, tets);
   r.caps = count_caps(tets);
-  std::array<double, 3> lo = mesh.vertices.front(), hi = mesh.vertices.front();
-  for(const auto& p : mesh.vertices)
-    for(int c = 0; c < 3; ++c) { lo[c] = std::min(lo[c], p[c]); hi[c] = std::max(hi[c], p[c]); }
-  r.diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  r.diagonal = vmo_tools::diagonal_of(mesh.vertices);
 
   // What the file says about the boundary: triangle references (patches),
   // edges (feature curves), tetrahedron references (subdomains), corners.

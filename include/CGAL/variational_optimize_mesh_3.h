@@ -8,6 +8,7 @@
 #include <CGAL/Variational_mesh_optimization/internal/optimizer_kernel.h>
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedral_boundary.h>
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedron_element.h>
+#include <CGAL/Variational_mesh_optimization/internal/working_frame.h>
 #include <CGAL/Variational_mesh_optimization/parameters.h>
 #include <CGAL/Variational_mesh_optimization/remove_cells_outside_complex.h>
 #include <CGAL/Handle_hash_function.h>
@@ -68,7 +69,7 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
   using Vertex_handle = typename Tr::Vertex_handle;
   using GT = typename Tr::Geom_traits;
 
-  const VMO::internal::Kernel_options options = VMO::internal::kernel_options_from(np);
+  VMO::internal::Kernel_options options = VMO::internal::kernel_options_from(np);
   Tr& tr = c3t3.triangulation();
   using parameters::choose_parameter;
   using parameters::get_parameter;
@@ -179,6 +180,8 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
   if(!(cap_angle >= 0 && cap_angle < 180)) throw std::invalid_argument("remove_boundary_caps must lie in (0, 180) degrees");
   const bool remove_caps = cap_angle > 0 && !fixed;
 
+  std::vector<Vec3> user_points, initial;
+  const VMO::internal::Working_frame frame = VMO::internal::enter_working_frame(x, options, user_points, initial);
   VMO::internal::Compact_mesh<4> mesh =
     VMO::internal::make_compact_mesh<4>(x, elements, number_of_energy_elements, motion);
   std::vector<Vec3>().swap(x);
@@ -198,7 +201,8 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
     boundary.feature_angle = feature_angle;
     boundary.detect_feature_edges = false;
     boundary.project = project;
-    boundary.surface_tolerance = choose_parameter(get_parameter(np, VMO::internal_np::surface_tolerance), 0.0);
+    boundary.surface_tolerance =
+      frame.length_to_working(choose_parameter(get_parameter(np, VMO::internal_np::surface_tolerance), 0.0));
     boundary.volume_tolerance = choose_parameter(get_parameter(np, VMO::internal_np::volume_tolerance), 1e-3);
     if(!(boundary.surface_tolerance >= 0)) throw std::invalid_argument("surface_tolerance must not be negative");
     if(!(boundary.volume_tolerance >= 0)) throw std::invalid_argument("volume_tolerance must not be negative");
@@ -297,7 +301,9 @@ Mesh_optimization_return_code variational_optimize_mesh_3(C3T3& c3t3,
   {
     if(mesh.motion[mesh.position_of[i]] == 0) continue;
     const Vertex_handle v = handles[i];
-    const Vec3& p = mesh.points[mesh.position_of[i]];
+    const Vec3& q = mesh.points[mesh.position_of[i]];
+    if(!frame.identity && q == initial[i]) continue; // given back exactly as it came
+    const Vec3 p = frame.to_user(q);
     v->set_point(make_weighted(Bare_point(p[0], p[1], p[2]), weight(tr.point(v))));
   }
   // Caps taken out leave the complex, in the order they were taken: their

@@ -7,6 +7,7 @@
 #include <CGAL/Variational_mesh_optimization/internal/optimizer_kernel.h>
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedral_boundary.h>
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedron_element.h>
+#include <CGAL/Variational_mesh_optimization/internal/working_frame.h>
 #include <CGAL/Variational_mesh_optimization/parameters.h>
 #include <CGAL/property_map.h>
 
@@ -145,7 +146,7 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
 {
   using internal::Vec3;
   using Kernel = internal::Optimizer_kernel<internal::Tetrahedron_element>;
-  const internal::Kernel_options options = internal::kernel_options_from(np);
+  internal::Kernel_options options = internal::kernel_options_from(np);
 
   const std::size_t n = points.size();
   std::vector<Vec3> x(n);
@@ -214,6 +215,9 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
   boundary.slide_detected_corners = true;
   if(!(boundary.cone_tip_tolerance >= 0)) throw std::invalid_argument("deviation_tolerance must not be negative");
   auto volumes = internal::subdomain_volumes(x, elements, tet_labels);
+  std::vector<Vec3> user_points, initial;
+  const internal::Working_frame frame = internal::enter_working_frame(x, options, user_points, initial);
+  boundary.surface_tolerance = frame.length_to_working(boundary.surface_tolerance);
   if(!fixed && boundary.volume_tolerance < std::numeric_limits<double>::infinity())
     internal::subdomain_boundary_faces(elements, elements.size(), has_tet_labels ? &tet_labels : nullptr,
                                        boundary.volume_faces, boundary.volume_face_subdomain);
@@ -273,14 +277,17 @@ Optimization_result optimize_tetrahedral_mesh(PointRange& points, const TetRange
     Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion, fixed ? nullptr : &sliding);
     result = kernel.run(options);
   }
-  if(geometry) result.max_distance_to_input_boundary = geometry->max_distance_to_input(mesh.points);
+  if(geometry) result.max_distance_to_input_boundary = frame.length_to_user(geometry->max_distance_to_input(mesh.points));
   result.caps_kept_flat = sliding.flat_caps.size();
   internal::count_vertex_classes(mesh.motion, geometry.get(), result);
-  for(std::size_t i = 0; i < n; ++i)
-    for(int c = 0; c < 3; ++c) points[i][c] = mesh.points[mesh.position_of[i]][c];
   // Volumes after, in the input numbering (the compact mesh reorders tetrahedra).
   std::vector<Vec3> moved(n);
-  for(std::size_t i = 0; i < n; ++i) moved[i] = mesh.points[mesh.position_of[i]];
+  for(std::size_t i = 0; i < n; ++i)
+  {
+    const Vec3& q = mesh.points[mesh.position_of[i]];
+    moved[i] = frame.identity ? q : internal::user_position(frame, q, initial[i], user_points[i]);
+    for(int c = 0; c < 3; ++c) points[i][c] = moved[i][c];
+  }
   std::vector<char> removed(elements.size(), 0);
   for(std::size_t t : result.removed_caps) removed[t] = 1;
   std::vector<Kernel::Element_vertices> kept;

@@ -7,6 +7,7 @@
 #include <CGAL/Variational_mesh_optimization/internal/compact_mesh.h>
 #include <CGAL/Variational_mesh_optimization/internal/optimizer_kernel.h>
 #include <CGAL/Variational_mesh_optimization/internal/triangle_element.h>
+#include <CGAL/Variational_mesh_optimization/internal/working_frame.h>
 #include <CGAL/Variational_mesh_optimization/parameters.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/property_map.h>
@@ -282,6 +283,9 @@ Optimization_result optimize_triangle_mesh(PointRange& points, const TriangleRan
   for(std::size_t v = 0; v < n; ++v)
     if(get(constrained, v)) motion[v] = 0;
 
+  std::vector<Vec3> user_points, initial;
+  const internal::Working_frame frame = internal::enter_working_frame(x, options, user_points, initial);
+  boundary.surface_tolerance = frame.length_to_working(boundary.surface_tolerance);
   internal::Compact_mesh<3> mesh = internal::make_compact_mesh<3>(x, elements, elements.size(), motion);
   std::vector<Vec3>().swap(x);
   for(auto& f : boundary.faces)
@@ -311,10 +315,14 @@ Optimization_result optimize_triangle_mesh(PointRange& points, const TriangleRan
 
   Kernel kernel(mesh.points, mesh.elements, mesh.number_of_energy_elements, mesh.motion, &sliding, &references);
   Optimization_result result = kernel.run(options);
-  result.max_distance_to_input_boundary = geometry.max_distance_to_input(mesh.points);
+  result.max_distance_to_input_boundary = frame.length_to_user(geometry.max_distance_to_input(mesh.points));
   internal::count_vertex_classes(mesh.motion, &geometry, result);
   for(std::size_t i = 0; i < n; ++i)
-    for(int c = 0; c < 3; ++c) points[i][c] = mesh.points[mesh.position_of[i]][c];
+  {
+    const Vec3& q = mesh.points[mesh.position_of[i]];
+    const Vec3 p = frame.identity ? q : internal::user_position(frame, q, initial[i], user_points[i]);
+    for(int c = 0; c < 3; ++c) points[i][c] = p[c];
+  }
   return result;
 }
 

@@ -6,6 +6,7 @@
 
 #include <CGAL/Variational_mesh_optimization/internal/parallel.h>
 #include <CGAL/Variational_mesh_optimization/internal/tetrahedron_element.h>
+#include <CGAL/Variational_mesh_optimization/internal/working_frame.h>
 
 #include <algorithm>
 #include <array>
@@ -104,17 +105,21 @@ Tetrahedral_mesh_quality tetrahedral_mesh_quality(const PointRange& points, cons
     double sum_rr = 0, sum_imr = 0;
     std::size_t finite_imr = 0;
   };
+  // Every measure here is free of units (volumes only as a ratio).
+  const internal::Working_frame frame = internal::working_frame_of(points);
   const auto measure = [&](std::size_t t) {
     Partial r;
     if(!include(t)) return r;
     Tetrahedral_mesh_quality& q = r.q;
     const auto& c = tets[t];
-    const Point_array p[4] = {Point_array{points[c[0]][0], points[c[0]][1], points[c[0]][2]},
-                              Point_array{points[c[1]][0], points[c[1]][1], points[c[1]][2]},
-                              Point_array{points[c[2]][0], points[c[2]][1], points[c[2]][2]},
-                              Point_array{points[c[3]][0], points[c[3]][1], points[c[3]][2]}};
+    Point_array p[4] = {Point_array{double(points[c[0]][0]), double(points[c[0]][1]), double(points[c[0]][2])},
+                        Point_array{double(points[c[1]][0]), double(points[c[1]][1]), double(points[c[1]][2])},
+                        Point_array{double(points[c[2]][0]), double(points[c[2]][1]), double(points[c[2]][2])},
+                        Point_array{double(points[c[3]][0]), double(points[c[3]][1]), double(points[c[3]][2])}};
     q.number_of_tetrahedra = 1;
     if(!internal::Tetrahedron_element::is_positive_exact(p)) q.inverted_or_flat = 1;
+    // Far from unit size the measures below would over- or underflow.
+    for(Point_array& x : p) x = frame.to_working(x);
     const std::array<double, 6> a = dihedral_angles(p[0], p[1], p[2], p[3]);
     q.min_dihedral_angle = *std::min_element(a.begin(), a.end());
     q.max_dihedral_angle = *std::max_element(a.begin(), a.end());

@@ -5,6 +5,7 @@
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_TRIANGLE_MESH_QUALITY_H
 
 #include <CGAL/Variational_mesh_optimization/internal/triangle_element.h>
+#include <CGAL/Variational_mesh_optimization/internal/working_frame.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
 #include <algorithm>
@@ -68,15 +69,19 @@ Triangle_mesh_quality triangle_mesh_quality(const PointRange& points, const Tria
   Triangle_mesh_quality q;
   double min_area = std::numeric_limits<double>::infinity(), max_area = 0, sum_ar = 0;
   std::size_t finite_ar = 0;
+  // Every measure here is free of units (areas only as a ratio).
+  const internal::Working_frame frame = internal::working_frame_of(points);
   for(const auto& t : triangles)
   {
-    const Point_array p[3] = {Point_array{double(points[t[0]][0]), double(points[t[0]][1]), double(points[t[0]][2])},
-                              Point_array{double(points[t[1]][0]), double(points[t[1]][1]), double(points[t[1]][2])},
-                              Point_array{double(points[t[2]][0]), double(points[t[2]][1]), double(points[t[2]][2])}};
+    Point_array p[3] = {Point_array{double(points[t[0]][0]), double(points[t[0]][1]), double(points[t[0]][2])},
+                        Point_array{double(points[t[1]][0]), double(points[t[1]][1]), double(points[t[1]][2])},
+                        Point_array{double(points[t[2]][0]), double(points[t[2]][1]), double(points[t[2]][2])}};
     ++q.number_of_triangles;
     if(CGAL::collinear(EPICK::Point_3(p[0][0], p[0][1], p[0][2]), EPICK::Point_3(p[1][0], p[1][1], p[1][2]),
                        EPICK::Point_3(p[2][0], p[2][1], p[2][2])))
       ++q.degenerate;
+    // Far from unit size the measures below would over- or underflow.
+    for(Point_array& x : p) x = frame.to_working(x);
     const std::array<double, 3> a = triangle_angles(p[0], p[1], p[2]);
     const double lo = *std::min_element(a.begin(), a.end()), hi = *std::max_element(a.begin(), a.end());
     q.min_angle = (std::min)(q.min_angle, lo);
@@ -105,10 +110,13 @@ std::size_t flipped_triangles(const PointRange& before, const PointRange& after,
 {
   using namespace internal;
   std::size_t flipped = 0;
+  // In the frame of `before`, so that the cross products neither over- nor
+  // underflow and a unit normal is not lost beside the coordinates.
+  const Working_frame frame = working_frame_of(before);
   for(const auto& t : triangles)
   {
     auto at = [&](const PointRange& p, int k) {
-      return Vec3{double(p[t[k]][0]), double(p[t[k]][1]), double(p[t[k]][2])};
+      return frame.to_working(Vec3{double(p[t[k]][0]), double(p[t[k]][1]), double(p[t[k]][2])});
     };
     const Vec3 c = cross(at(before, 1) - at(before, 0), at(before, 2) - at(before, 0));
     const double len = std::sqrt(squared_length(c));

@@ -1060,6 +1060,27 @@ static double enclosed_volume(const std::vector<Vec3>& points, const Boundary_de
 // the way; once the budget is shared out to it alone it does, and however
 // often it asks, the enclosed volume never changes by more than the whole
 // allowance.
+// A non-finite trial position is no move: the projection returns the
+// vertex's own place (finite, on the input) instead of handing NaN to the
+// closest-point query.
+static void test_projection_of_a_non_finite_trial()
+{
+  std::vector<Vec3> points;
+  Boundary_description d;
+  cube_with_pyramid(points, d);
+  std::vector<std::uint8_t> motion(points.size(), 3);
+  Boundary_geometry g(points, d, motion);
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  for(const Vec3& trial : {Vec3{nan, 0.5, 1.0}, Vec3{0.5, inf, 1.0}, Vec3{0.5, 0.5, -inf}})
+  {
+    Vec3 frame{0, 0, 0};
+    const Vec3 q = g.project(8, trial, frame);
+    CHECK_MSG(squared_length(q - points[8]) < 1e-24 && std::isfinite(frame[0]) && std::isfinite(frame[1]) &&
+                std::isfinite(frame[2]),
+              "a non-finite trial went to (%g, %g, %g)", q[0], q[1], q[2]);
+  }
+}
+
 static void test_volume_budget_shared_again()
 {
   std::vector<Vec3> points;
@@ -1619,6 +1640,105 @@ static void test_many_colours()
   CHECK_MSG(r2 < 0.5 * (0.21 * 0.21 + 0.13 * 0.13 + 0.08 * 0.08), "the fan's centre did not move inwards (r^2 = %.3g)", r2);
 }
 
+// Invariants over a few hundred random meshes (seeded, so every run sees
+// the same ones): cube lattices of 2 to 5 cells a side, interior vertices
+// jittered by up to 0.45 cells or by 1e-9 (nearly degenerate), face vertices
+// jittered within their faces; fixed or sliding boundary, conformal or
+// isometric, 5 to 30 iterations. Every run must end with every tetrahedron
+// positive (exact predicate), every coordinate finite, the worst angle no
+// lower (the guard), the fixed vertices exactly in place and the sliding
+// ones on the cube's faces and edges, each subdomain's volume within
+// the default bound, and the same output on one thread and on two.
+static void test_invariants_over_random_meshes()
+{
+  std::mt19937 random(20261224);
+  auto uniform_in = [&random](double a, double b) { return std::uniform_real_distribution<double>(a, b)(random); };
+  int failures = 0;
+  for(int trial = 0; trial < 300 && failures < 5; ++trial)
+  {
+    const int n = 2 + trial % 4;
+    const bool fixed = trial % 2 == 0, near_degenerate = trial % 5 == 4;
+    const double mu = (trial / 2) % 2 ? 0.5 : 1.0, jitter = near_degenerate ? 1e-9 : uniform_in(0.05, 0.45);
+    const int iterations = near_degenerate ? 30 : 5 + trial % 3 * 5;
+    Lattice m = jittered_lattice(n, 0);
+    const Lattice grid = m;
+    auto on_face = [n](double c) { return c == 0.0 || c == double(n); };
+    auto faces_of = [&](const std::array<double, 3>& p) {
+      int f = 0;
+      for(int c = 0; c < 3; ++c) f += on_face(p[c]);
+      return f;
+    };
+    for(std::size_t v = 0; v < m.points.size(); ++v)
+    {
+      const int faces = faces_of(grid.points[v]);
+      if(faces > 1) continue; // edges and corners of the cube stay on them
+      for(int attempt = 0; attempt < 20; ++attempt)
+      {
+        for(int c = 0; c < 3; ++c)
+          if(!on_face(grid.points[v][c])) m.points[v][c] = grid.points[v][c] + uniform_in(-jitter, jitter);
+        bool ok = true;
+        for(const auto& t : m.tets)
+          if(std::find(t.begin(), t.end(), int(v)) != t.end())
+          {
+            const Vec3 x[4] = {m.points[t[0]], m.points[t[1]], m.points[t[2]], m.points[t[3]]};
+            ok = ok && Tetrahedron_element::is_positive_exact(x);
+          }
+        if(ok) break;
+        m.points[v] = grid.points[v];
+      }
+    }
+    const Lattice start = m;
+    const VMO::Tetrahedral_mesh_quality before = VMO::tetrahedral_mesh_quality(m.points, m.tets);
+    auto run = [&](Lattice& mesh) {
+      return VMO::optimize_tetrahedral_mesh(
+        mesh.points, mesh.tets, VMO::parameters::mu(mu).fixed_boundary(fixed).number_of_iterations(iterations));
+    };
+    Lattice other = start;
+    VMO::Optimization_result r;
+#ifdef CGAL_LINKED_WITH_TBB
+    {
+      tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+      r = run(m);
+    }
+    {
+      tbb::global_control two(tbb::global_control::max_allowed_parallelism, 2);
+      run(other);
+    }
+#else
+    r = run(m);
+    run(other);
+#endif
+    const VMO::Tetrahedral_mesh_quality after = VMO::tetrahedral_mesh_quality(m.points, m.tets);
+    bool finite = true, kept = true, on_input = true;
+    for(std::size_t v = 0; v < m.points.size(); ++v)
+    {
+      for(double c : m.points[v]) finite = finite && std::isfinite(c);
+      const int faces = faces_of(start.points[v]);
+      if((fixed && faces > 0) || faces == 3) kept = kept && m.points[v] == start.points[v];
+      // On the input: within rounding of the face planes (the projection
+      // lands on them up to the last bits of a closest-point computation).
+      for(int c = 0; c < 3; ++c)
+        if(on_face(start.points[v][c]) && !(std::abs(m.points[v][c] - start.points[v][c]) <= 1e-12 * n))
+        {
+          if(on_input)
+            std::printf("    trial %d: vertex %zu (%g %g %g) left its face: coordinate %d %.17g -> %.17g\n", trial, v,
+                        start.points[v][0], start.points[v][1], start.points[v][2], c, start.points[v][c], m.points[v][c]);
+          on_input = false;
+        }
+    }
+    const bool ok = count_invalid(m) == 0 && finite && kept && on_input &&
+                    after.min_dihedral_angle >= before.min_dihedral_angle - 1e-9 &&
+                    r.max_relative_volume_change() <= 1e-3 * (1 + 1e-9) && m.points == other.points;
+    CHECK_MSG(ok,
+              "trial %d (n %d, %s, mu %.1f, jitter %.3g, %d iterations): invalid %zu, finite %d, kept %d, on input %d, "
+              "min angle %.4f -> %.4f, volume change %.3g, threads agree %d",
+              trial, n, fixed ? "fixed" : "sliding", mu, jitter, iterations, count_invalid(m), finite, kept, on_input,
+              before.min_dihedral_angle, after.min_dihedral_angle, r.max_relative_volume_change(),
+              m.points == other.points);
+    failures += ok ? 0 : 1;
+  }
+}
+
 static void test_threads_do_not_change_the_result()
 {
 #ifdef CGAL_LINKED_WITH_TBB
@@ -1936,8 +2056,6 @@ int main()
   test_lattice_optimization();
   test_laplacian_rule_keeps_validity();
   test_sliding_boundary_on_a_cube();
-  test_time_limit_in_set_up();
-  test_results_do_not_depend_on_units();
   test_largest_angle_edge();
   test_symmetric_eigen();
   test_boundary_classes_on_a_cone();
@@ -1965,5 +2083,10 @@ int main()
   test_surface_bad_input_is_rejected();
   test_time_limit(); // last: the tests above draw their inputs from one random sequence
   test_volume_bound_per_subdomain(); // after it: draws from the sequence too
+  // Last, as they draw from the shared generator the tests above use.
+  test_time_limit_in_set_up();
+  test_projection_of_a_non_finite_trial();
+  test_results_do_not_depend_on_units();
+  test_invariants_over_random_meshes();
   return vmo_test::finish();
 }

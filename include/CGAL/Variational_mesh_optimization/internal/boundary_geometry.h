@@ -519,10 +519,15 @@ public:
   /// within the surface tolerance of it), with the move shortened if it would
   /// spend more than what is left of v's volume budget; `frame` is the
   /// geometry's frame there. Thread-safe for distinct vertices.
-  Vec3 project(std::uint32_t v, const Vec3& p, Vec3& frame)
+  Vec3 project(std::uint32_t v, const Vec3& trial, Vec3& frame)
   {
-    Vec3 q = place(v, p, frame);
     const Vec3& x = (*current_)[v];
+    // A trial that is not finite (a step of a degenerate star) is no move:
+    // it must not reach CGAL's closest-point query, whose preconditions
+    // reject it (an exception where NDEBUG is off, garbage where it is on).
+    const bool finite = std::isfinite(trial[0]) && std::isfinite(trial[1]) && std::isfinite(trial[2]);
+    const Vec3& p = finite ? trial : x;
+    Vec3 q = place(v, p, frame);
     if(on_geometry_[v] && deviation_bound(v) < std::numeric_limits<double>::infinity()) q = limit_deviation(v, x, q, frame);
     if(volume_.empty()) return q;
     double s = volume_.allowed_fraction(v, x, q);

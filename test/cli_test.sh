@@ -4,6 +4,7 @@
 # non-zero exit, no output file, and leaves the input untouched.
 # usage: cli_test.sh VMO WORKDIR [DATA_DIR]
 set -u
+export PYTHONPATH="$(cd "$(dirname "$0")" && pwd)${PYTHONPATH:+:$PYTHONPATH}"
 vmo=$1
 work=$2
 data=${3:-}
@@ -15,22 +16,10 @@ bad() { failed=$((failed + 1)); echo "FAILED: $*"; }
 
 # A 2x2x2 lattice: 27 vertices, 48 tetrahedra, boundary triangles with references.
 python3 - <<'PY'
-import itertools
+from lattice_mesh import cube_lattice, index
 n = 2
-idx = lambda i, j, k: (i * (n + 1) + j) * (n + 1) + k + 1
-pts = [(i, j, k) for i in range(n + 1) for j in range(n + 1) for k in range(n + 1)]
-def det(a, b, c, d):
-    u = [b[t] - a[t] for t in range(3)]; v = [c[t] - a[t] for t in range(3)]; w = [d[t] - a[t] for t in range(3)]
-    return u[0]*(v[1]*w[2]-v[2]*w[1]) - u[1]*(v[0]*w[2]-v[2]*w[0]) + u[2]*(v[0]*w[1]-v[1]*w[0])
-tets = []
-for i, j, k in itertools.product(range(n), repeat=3):
-    for path in itertools.permutations(range(3)):
-        c = [i, j, k]; t = [idx(*c)]
-        for s in path:
-            c[s] += 1; t.append(idx(*c))
-        p = [pts[v - 1] for v in t]
-        if det(*p) < 0: t[2], t[3] = t[3], t[2]
-        tets.append(t)
+idx = lambda i, j, k: index(n, i, j, k)
+pts, tets = cube_lattice(n)
 # jitter the centre vertex so there is something to improve
 pts[idx(1, 1, 1) - 1] = (1.3, 0.8, 1.2)
 with open("cube.mesh", "w") as f:

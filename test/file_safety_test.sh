@@ -5,6 +5,7 @@
 # and an interrupted run leaves no temporary file.
 # usage: file_safety_test.sh VMO WORKDIR
 set -u
+export PYTHONPATH="$(cd "$(dirname "$0")" && pwd)${PYTHONPATH:+:$PYTHONPATH}"
 vmo=$1
 work=$2
 rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
@@ -41,22 +42,10 @@ no_temporary_files() { # name
 # tetrahedra are written in two sections (25 and 23), its boundary triangles
 # in two, its corners in two.
 python3 - <<'PY'
-import itertools
+from lattice_mesh import cube_lattice, index
 n = 2
-idx = lambda i, j, k: (i * (n + 1) + j) * (n + 1) + k + 1
-pts = [(i, j, k) for i in range(n + 1) for j in range(n + 1) for k in range(n + 1)]
-def det(a, b, c, d):
-    u = [b[t] - a[t] for t in range(3)]; v = [c[t] - a[t] for t in range(3)]; w = [d[t] - a[t] for t in range(3)]
-    return u[0]*(v[1]*w[2]-v[2]*w[1]) - u[1]*(v[0]*w[2]-v[2]*w[0]) + u[2]*(v[0]*w[1]-v[1]*w[0])
-tets = []
-for i, j, k in itertools.product(range(n), repeat=3):
-    for path in itertools.permutations(range(3)):
-        c = [i, j, k]; t = [idx(*c)]
-        for s in path:
-            c[s] += 1; t.append(idx(*c))
-        p = [pts[v - 1] for v in t]
-        if det(*p) < 0: t[2], t[3] = t[3], t[2]
-        tets.append(t)
+idx = lambda i, j, k: index(n, i, j, k)
+pts, tets = cube_lattice(n)
 pts[idx(1, 1, 1) - 1] = (1.3, 0.8, 1.2)
 def write(name, tet_sections, tri_sections, corner_sections):
     with open(name, "w") as f:

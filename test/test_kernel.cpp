@@ -554,6 +554,27 @@ struct Lattice
   std::vector<std::array<int, 4>> tets;
 };
 
+// Tries up to `attempts` positions `propose(p)` for vertex v, keeping the
+// first with which its tetrahedra stay positive, else `original`.
+template <class Propose>
+static void move_keeping_valid(Lattice& m, std::size_t v, const std::array<double, 3>& original, int attempts,
+                               const Propose& propose)
+{
+  for(int attempt = 0; attempt < attempts; ++attempt)
+  {
+    propose(m.points[v]);
+    bool ok = true;
+    for(const auto& t : m.tets)
+      if(std::find(t.begin(), t.end(), int(v)) != t.end())
+      {
+        const Vec3 x[4] = {m.points[t[0]], m.points[t[1]], m.points[t[2]], m.points[t[3]]};
+        ok = ok && Tetrahedron_element::is_positive_exact(x);
+      }
+    if(ok) return;
+    m.points[v] = original;
+  }
+}
+
 static Lattice jittered_lattice(int n, double jitter)
 {
   Lattice m;
@@ -580,19 +601,9 @@ static Lattice jittered_lattice(int n, double jitter)
   for(std::size_t v = 0; v < m.points.size(); ++v)
   {
     if(boundary[v]) continue;
-    for(int attempt = 0; attempt < 50; ++attempt)
-    {
-      for(int c = 0; c < 3; ++c) m.points[v][c] = original[v][c] + uniform(-jitter, jitter);
-      bool ok = true;
-      for(const auto& t : m.tets)
-        if(std::find(t.begin(), t.end(), int(v)) != t.end())
-        {
-          const Vec3 x[4] = {m.points[t[0]], m.points[t[1]], m.points[t[2]], m.points[t[3]]};
-          ok = ok && Tetrahedron_element::is_positive_exact(x);
-        }
-      if(ok) break;
-      m.points[v] = original[v];
-    }
+    move_keeping_valid(m, v, original[v], 50, [&](std::array<double, 3>& p) {
+      for(int c = 0; c < 3; ++c) p[c] = original[v][c] + uniform(-jitter, jitter);
+    });
   }
   return m;
 }
@@ -1672,20 +1683,10 @@ static void test_invariants_over_random_meshes()
     {
       const int faces = faces_of(grid.points[v]);
       if(faces > 1) continue; // edges and corners of the cube stay on them
-      for(int attempt = 0; attempt < 20; ++attempt)
-      {
+      move_keeping_valid(m, v, grid.points[v], 20, [&](std::array<double, 3>& p) {
         for(int c = 0; c < 3; ++c)
-          if(!on_face(grid.points[v][c])) m.points[v][c] = grid.points[v][c] + uniform_in(-jitter, jitter);
-        bool ok = true;
-        for(const auto& t : m.tets)
-          if(std::find(t.begin(), t.end(), int(v)) != t.end())
-          {
-            const Vec3 x[4] = {m.points[t[0]], m.points[t[1]], m.points[t[2]], m.points[t[3]]};
-            ok = ok && Tetrahedron_element::is_positive_exact(x);
-          }
-        if(ok) break;
-        m.points[v] = grid.points[v];
-      }
+          if(!on_face(grid.points[v][c])) p[c] = grid.points[v][c] + uniform_in(-jitter, jitter);
+      });
     }
     const Lattice start = m;
     const VMO::Tetrahedral_mesh_quality before = VMO::tetrahedral_mesh_quality(m.points, m.tets);

@@ -25,7 +25,6 @@ namespace vmo_tools {
 
 struct Surface_text_lines
 {
-  bool scanned = false;             // false: not a format this scanner knows
   std::vector<int> vertex_lines;    // line of vertex i (1-based), up to the problem (text formats)
   std::vector<int> face_lines;      // line of face f, up to the problem (text formats)
   int problem_line = 0;             // the problem's line; 0: no problem, NO_LINE: found in binary data
@@ -505,7 +504,6 @@ inline Surface_text_lines scan_surface_file(const std::string& file, const std::
   {
     std::ifstream in(file);
     if(!in) return r;
-    r.scanned = true;
     if(ext == "off") surface_lines_detail::scan_off(in, r);
     else surface_lines_detail::scan_obj(in, r);
   }
@@ -514,7 +512,6 @@ inline Surface_text_lines scan_surface_file(const std::string& file, const std::
     std::ifstream in(file, std::ios::binary);
     if(!in) return r;
     const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-    r.scanned = true;
     if(ext == "ply") surface_lines_detail::scan_ply(text, r);
     else surface_lines_detail::scan_stl(text, r);
   }

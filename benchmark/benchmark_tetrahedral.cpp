@@ -8,13 +8,17 @@
 //                              [--sizes 10000,100000] [--iterations N] [--speed-tets N]
 //                              (models: hand, dragon, elephant, fandisk, fandisk-features:
 //                              fandisk with its sharp edges protected, detect_features(60))
-//                              [--threads N] [--out FILE.md]
+//                              [--threads N] [--boundary-heavy hand,elephant,fandisk] [--out FILE.md]
 // --threads N caps the threads of every run, the speed section's too
 // (default: all the machine's).
 // --speed-tets N adds the speed section: the kernel alone (array front end)
 // on a raw Mesh_3 mesh of the hand with about N tetrahedra, on 1 and 2
 // threads, against the Laplacian rule with the same step control, all
 // measured in the same run.
+// --boundary-heavy MODELS adds the section on meshes with no interior
+// vertex: TetGen's mesh of each surface without added points, against a
+// raw Mesh_3 mesh of about as many tetrahedra, both with vmo's defaults
+// (sliding boundary) and with caps removed, in the same run.
 #include "mesh_generation.h"
 
 #include <CGAL/Variational_mesh_optimization/optimize_tetrahedral_mesh.h>
@@ -29,6 +33,7 @@
 #include <tbb/global_control.h>
 #endif
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -128,6 +133,7 @@ int main(int argc, char** argv)
   int iterations = 10;
   double speed_tets = 0;
   int threads = 0;
+  std::vector<std::string> boundary_heavy;
   auto split = [](const std::string& s) {
     std::vector<std::string> parts;
     std::stringstream ss(s);
@@ -150,9 +156,10 @@ int main(int argc, char** argv)
     else if(a == "--out") out = value();
     else if(a == "--speed-tets") speed_tets = std::stod(value());
     else if(a == "--threads") threads = std::stoi(value());
+    else if(a == "--boundary-heavy") boundary_heavy = split(value());
     else { std::fprintf(stderr, "unknown option %s\n", a.c_str()); return 2; }
   }
-  if(smoke) { models = {"hand"}; sizes = {3000}; iterations = 2; speed_tets = 3000; }
+  if(smoke) { models = {"hand"}; sizes = {3000}; iterations = 2; speed_tets = 3000; boundary_heavy = {"hand"}; }
 #ifdef CGAL_LINKED_WITH_TBB
   std::unique_ptr<tbb::global_control> thread_cap;
   if(threads > 0)
@@ -423,11 +430,74 @@ int main(int argc, char** argv)
     speed << line;
   }
 
+  // ------------------------------------------------------- boundary-heavy
+  std::ostringstream heavy;
+  if(!boundary_heavy.empty())
+  {
+    heavy << "Meshes with no interior vertex (TetGen, no added point) against raw Mesh_3 meshes of about as many "
+             "tetrahedra, sliding boundary, "
+          << iterations << " iterations.\n\n"
+          << "| mesh | vertices (on the boundary) | tets | caps removed at | min / max dihedral | seconds | iterations | s / "
+             "iteration / M tets | seconds / Mesh_3's |\n|---|---|---|---|---|---|---|---|---|\n";
+    for(const auto& model : boundary_heavy)
+    {
+      const vmo_tools::Surface surface = vmo_tools::read_closed_surface(data + "/meshes/" + files.at(model), true);
+      const VMO::IO::Medit_mesh only_surface =
+        vmo_tools::tetgen_mesh(surface, 1.0, true, model, vmo_tools::Tetgen_points::SURFACE_ONLY);
+      double size = vmo_tools::bounding_box_diagonal(surface) / 20;
+      VMO::IO::Medit_mesh ordinary;
+      for(int step = 0; step < 4; ++step)
+      {
+        ordinary = vmo_tools::raw_mesh_3(surface, size);
+        const double ratio = double(ordinary.tetrahedra.size()) / double(only_surface.tetrahedra.size());
+        if(std::abs(ratio - 1) < 0.1) break;
+        size *= std::cbrt(ratio);
+      }
+      for(double caps : {0.0, 160.0})
+      {
+        double mesh_3_seconds = 0;
+        for(const VMO::IO::Medit_mesh* m : {static_cast<const VMO::IO::Medit_mesh*>(&ordinary), &only_surface})
+        {
+          auto points = m->vertices;
+          auto tets = m->tetrahedra;
+          std::vector<char> on_boundary(points.size(), 0);
+          for(const auto& f : VMO::internal::boundary_faces(tets))
+            for(auto v : f) on_boundary[v] = 1;
+          const double t0 = now();
+          const VMO::Optimization_result r = VMO::optimize_tetrahedral_mesh(
+            points, tets,
+            VMO::parameters::fixed_boundary(false).remove_boundary_caps(caps).convergence_tolerance(0.0).number_of_iterations(
+              iterations));
+          const double seconds = now() - t0;
+          std::vector<char> removed(tets.size(), 0);
+          for(std::size_t t : r.removed_caps) removed[t] = 1;
+          std::vector<std::array<int, 4>> kept;
+          for(std::size_t t = 0; t < tets.size(); ++t)
+            if(!removed[t]) kept.push_back(tets[t]);
+          const VMO::Tetrahedral_mesh_quality q = VMO::tetrahedral_mesh_quality(points, kept);
+          const bool mesh_3 = m == &ordinary;
+          // Caps are removed between runs of the optimizer, up to three.
+          const int done = r.history.empty() ? 0 : r.history.back().iteration;
+          if(mesh_3) mesh_3_seconds = seconds;
+          char line[512];
+          std::snprintf(line, sizeof line, "| %s, %s | %zu (%zu) | %zu | %s | %.2f / %.2f | %.3f | %d | %.4f | %.2f |\n",
+                        model.c_str(), mesh_3 ? "Mesh_3" : "TetGen, no interior vertex", points.size(),
+                        std::size_t(std::count(on_boundary.begin(), on_boundary.end(), 1)), tets.size(),
+                        caps > 0 ? "160°" : "-", q.min_dihedral_angle, q.max_dihedral_angle, seconds, done,
+                        seconds / (std::max)(done, 1) / (tets.size() / 1e6), seconds / mesh_3_seconds);
+          heavy << line;
+          std::fprintf(stderr, "%s", line);
+        }
+      }
+    }
+  }
+
   std::ostringstream table;
   table << "| mesh | method | tets | min / max dihedral (all) | min / max dihedral (tets with a free vertex) "
            "| tets < 10° / > 170° | seconds | s / iteration / M tets |\n|---|---|---|---|---|---|---|---|\n";
   for(const auto& r : rows) table << format_row(r) << "\n";
   if(speed_tets > 0) table << "\n" << speed.str();
+  if(!boundary_heavy.empty()) table << "\n" << heavy.str();
   std::printf("%s", table.str().c_str());
   if(!out.empty())
   {

@@ -2045,6 +2045,59 @@ static void test_surface_bad_input_is_rejected()
   CHECK(message(nan_points, {{0, 1, 2}}).find("not finite") != std::string::npos);
 }
 
+// The projection's walk (Boundary_geometry's local_projection) on an
+// icosphere, a convex surface, from points above the surface up to about
+// two edges away from where the vertex was last put: the closest point it
+// finds is the closest point of the whole surface (every face tried), and
+// the frame is the normal of a face through that point. (Below a convex
+// surface the walk ends in the first face that holds the foot of p on its
+// plane: a local minimum, which need not be the global one.)
+static void test_projection_walk_finds_the_closest_point()
+{
+  std::mt19937 generator(20261225);
+  auto draw = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(generator); };
+  const int levels = 3;
+  const Surface sphere = jittered_sphere(levels, 0.0);
+  std::vector<Vec3> points;
+  for(const auto& p : sphere.points) points.push_back(as_vec(p));
+  Boundary_description d;
+  for(const auto& f : sphere.triangles) d.faces.push_back({std::uint32_t(f[0]), std::uint32_t(f[1]), std::uint32_t(f[2])});
+  d.local_projection = true;
+  std::vector<std::uint8_t> motion(points.size(), 3);
+  Boundary_geometry g(points, d, motion);
+  const double edge = 1.1 / std::pow(2.0, levels);
+  int worse = 0, bad_frames = 0, trials = 0;
+  double worst_excess = 0;
+  for(std::uint32_t v = 0; v < points.size(); ++v)
+  {
+    CHECK(g.vertex_class(v) == Boundary_geometry::SURFACE);
+    Vec3 at = points[v];
+    for(int step = 0; step < 20; ++step, ++trials)
+    {
+      Vec3 p = at + Vec3{draw(-edge, edge), draw(-edge, edge), draw(-edge, edge)};
+      p = (1 + draw(0.0, 0.5) * edge) / std::sqrt(squared_length(p)) * p;
+      Vec3 frame{0, 0, 0};
+      const Vec3 q = g.closest_point(v, p, frame);
+      double nearest = std::numeric_limits<double>::infinity(), plane_offset = std::numeric_limits<double>::infinity();
+      for(const auto& f : d.faces)
+      {
+        const Vec3 a = points[f[0]], b = points[f[1]], c = points[f[2]];
+        nearest = (std::min)(nearest, squared_distance_to_triangle(p, a, b, c));
+        const Vec3 n = cross(b - a, c - a);
+        if(squared_distance_to_triangle(q, a, b, c) < 1e-24)
+          plane_offset = (std::min)(plane_offset, std::abs(dot(frame, n) / std::sqrt(squared_length(n)) - 1));
+      }
+      const double excess = std::sqrt(squared_length(q - p)) - std::sqrt(nearest);
+      worst_excess = (std::max)(worst_excess, excess);
+      if(excess > 1e-12) ++worse;
+      if(!(plane_offset < 1e-12)) ++bad_frames;
+      at = q;
+    }
+  }
+  CHECK_MSG(worse == 0, "%d of %d projections are farther than the closest point (by up to %g)", worse, trials, worst_excess);
+  CHECK_MSG(bad_frames == 0, "%d of %d frames are not the normal of a face through the point", bad_frames, trials);
+}
+
 int main()
 {
   test_regular_tetrahedron();
@@ -2089,5 +2142,6 @@ int main()
   test_projection_of_a_non_finite_trial();
   test_results_do_not_depend_on_units();
   test_invariants_over_random_meshes();
+  test_projection_walk_finds_the_closest_point();
   return vmo_test::finish();
 }

@@ -214,12 +214,19 @@ inline Medit_mesh raw_mesh_3_with_features(const Surface& sm, double size)
 }
 
 #ifdef VMO_WITH_TETGEN
-/// TetGen's quality mesh (radius-edge bound 1.4, volume bound from `size`).
-/// With `keep_surface` (TetGen's Y switch) the surface triangles are kept as
-/// they are; without, TetGen refines them too (for a cube given by 12 triangles).
-/// `name` starts the error messages.
+/// Which points TetGen may add to the surface's.
+enum class Tetgen_points
+{
+  FOR_QUALITY,  ///< inside and on the surface, for a radius-edge bound of 1.4 and the volume bound of `size`
+  SURFACE_ONLY  ///< none: every vertex is a vertex of the surface (a mesh with no interior vertex)
+};
+
+/// TetGen's mesh of the inside of `sm`. With `keep_surface` (TetGen's Y
+/// switch) the surface triangles are kept as they are; without, TetGen
+/// refines them too (for a cube given by 12 triangles). `name` starts the
+/// error messages.
 inline Medit_mesh tetgen_mesh(const Surface& sm, double size, bool keep_surface = true,
-                              const std::string& name = "the surface")
+                              const std::string& name = "the surface", Tetgen_points points = Tetgen_points::FOR_QUALITY)
 {
   // TetGen 1.5 throws on a degenerate triangle or a self-intersecting
   // surface, then crashes freeing its memory while the exception unwinds:
@@ -268,7 +275,8 @@ inline Medit_mesh tetgen_mesh(const Surface& sm, double size, bool keep_surface 
   const double volume = size * size * size / (6 * std::sqrt(2.0));
   char bound[64];
   std::snprintf(bound, sizeof bound, "%.6g", volume); // std::to_string would keep 6 decimals only
-  std::string switches = std::string("pq1.4a") + bound + (keep_surface ? "QY" : "Q");
+  std::string switches = std::string(points == Tetgen_points::FOR_QUALITY ? std::string("pq1.4a") + bound : "p") +
+                         (keep_surface ? "QY" : "Q");
   std::vector<char> sw(switches.begin(), switches.end());
   sw.push_back('\0');
   try { tetrahedralize(sw.data(), &in, &out); }

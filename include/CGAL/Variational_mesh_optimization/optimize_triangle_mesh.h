@@ -223,7 +223,6 @@ Optimization_result optimize_triangle_mesh(PointRange& points, const TriangleRan
   // With a deviation bound, cone tips slide like the rest: the bound keeps
   // them from cutting the tip.
   boundary.cone_tip_tolerance = boundary.deviation_tolerance;
-  boundary.local_projection = true;
   auto dispatch = [](const auto& value, const auto& reader) {
     if constexpr(!std::is_same<std::decay_t<decltype(value)>, CGAL::internal_np::Param_not_found>::value) reader(value);
   };

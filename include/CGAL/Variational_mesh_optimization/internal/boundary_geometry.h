@@ -206,7 +206,7 @@ struct Boundary_description
   // projected onto (fast), rather than by a search of the patch's tree (the
   // globally closest point). Both keep vertices on the input; the walk
   // follows a vertex's own sheet of the surface.
-  bool local_projection = false;
+  bool local_projection = true;
 };
 
 class Boundary_geometry
@@ -433,6 +433,7 @@ public:
         for(std::uint32_t v : d.faces[f]) vertex_faces_[fill[v]++] = std::uint32_t(f);
     }
     hint_.assign(n, UINT32_MAX);
+    if(d.local_projection) find_faces_across_edges();
     for(std::size_t v = 0; v < n && d.local_projection; ++v)
       if(class_[v] == SURFACE && vertex_face_offsets_[v + 1] > vertex_face_offsets_[v])
         hint_[v] = vertex_faces_[vertex_face_offsets_[v]];
@@ -630,20 +631,13 @@ public:
     return p;
   }
 
-  /// Distance from vertex v at `p` to its input geometry (0 off the boundary
-  /// and at corners). One thread at a time per vertex (the walk updates v's hint).
+  /// Distance from vertex v at `p` to its input geometry (its patch or its
+  /// curve; 0 off the boundary and at corners).
   double distance_to_input(std::uint32_t v, const Vec3& p) const
   {
     if(p == input_points_[v]) return 0; // its input position lies on its input
     const K::Point_3 q(p[0], p[1], p[2]);
-    if(class_[v] == SURFACE)
-    {
-      // With the local walk, the distance to the nearby input (a local
-      // minimum: never below the true distance); otherwise the tree's.
-      Vec3 local, frame;
-      if(local_closest_point(v, p, local, frame)) return std::sqrt(squared_length(local - p));
-      return std::sqrt(patch_tree(home_[v]).squared_distance(q));
-    }
+    if(class_[v] == SURFACE) return std::sqrt(patch_tree(home_[v]).squared_distance(q));
     if(class_[v] == CURVE) return std::sqrt(curve_tree(home_[v]).squared_distance(q));
     return 0;
   }
@@ -753,55 +747,106 @@ private:
   }
 
   // Vertices move by small steps, so the closest input point is near the
-  // face v was last projected onto: walk from that face to the closest of
-  // the faces of its patch that share a vertex with it, until it stays (a
+  // face v was last projected onto: walk from that face to a closer face of
+  // its patch until the faces around the closest point are no closer (a
   // local minimum of the distance, found in a few point-triangle tests
-  // instead of a tree search). False after four steps: use the tree.
+  // instead of a tree search). Around a point on an edge: the face across
+  // it; on a corner of the face: the faces at that corner; elsewhere (a
+  // degenerate face, the patch's border) the faces that share a vertex with
+  // it. False when the walk is long: use the tree.
   bool local_closest_point(std::uint32_t v, const Vec3& p, Vec3& point, Vec3& frame) const
   {
+    constexpr int max_faces_crossed = 16;
     std::uint32_t f = hint_[v];
     if(f == UINT32_MAX) return false;
     const int home = face_patch_[f];
-    for(int walk = 0; walk < 4; ++walk)
+    Triangle_region region;
+    Vec3 best = closest_on_face(f, p, &region);
+    for(int step = 0;; ++step)
     {
-      std::uint32_t best_face = f;
-      bool interior = false;
-      Vec3 best = closest_on_face(f, p, &interior);
       // Inside the face: its neighbours could only be closer across a
       // crease, and any point of the patch keeps v on the input. On it (p
       // is a corner, as at the start): no face is closer.
-      if(interior || (p[0] == best[0] && p[1] == best[1] && p[2] == best[2]))
-      {
-        hint_[v] = f;
-        point = best;
-        frame = face_normal_[f];
-        return true;
-      }
+      if(region == Triangle_region::INTERIOR || (p[0] == best[0] && p[1] == best[1] && p[2] == best[2]))
+        break;
+      if(step == max_faces_crossed) return false;
       double best_d = squared_length(p - best);
-      for(std::uint32_t w : faces_[f])
-        for(std::uint32_t i = vertex_face_offsets_[w]; i < vertex_face_offsets_[w + 1]; ++i)
+      std::uint32_t best_face = f;
+      Triangle_region best_region = region;
+      auto try_face = [&](std::uint32_t g) {
+        if(g == f || face_patch_[g] != home) return;
+        Triangle_region rg;
+        const Vec3 c = closest_on_face(g, p, &rg);
+        const double dg = squared_length(p - c);
+        if(dg < best_d) { best_d = dg; best = c; best_face = g; best_region = rg; }
+      };
+      auto try_faces_at = [&](std::uint32_t w) {
+        for(std::uint32_t i = vertex_face_offsets_[w]; i < vertex_face_offsets_[w + 1]; ++i) try_face(vertex_faces_[i]);
+      };
+      const int edge = edge_of_region(region), corner = corner_of_region(region);
+      if(edge >= 0 && across_[3 * std::size_t(f) + edge] != UINT32_MAX)
+        try_face(across_[3 * std::size_t(f) + edge]);
+      else if(corner >= 0)
+        try_faces_at(faces_[f][corner]);
+      else
+        for(std::uint32_t w : faces_[f]) try_faces_at(w);
+      if(best_face == f) break;
+      f = best_face;
+      region = best_region;
+    }
+    hint_[v] = f;
+    point = best;
+    frame = face_normal_[f];
+    return true;
+  }
+  // The edge (0: ab, 1: bc, 2: ca) or the corner (0: a, 1: b, 2: c) a
+  // region lies on, or -1.
+  static int edge_of_region(Triangle_region region)
+  {
+    switch(region)
+    {
+    case Triangle_region::EDGE_AB: return 0;
+    case Triangle_region::EDGE_BC: return 1;
+    case Triangle_region::EDGE_CA: return 2;
+    default: return -1;
+    }
+  }
+  static int corner_of_region(Triangle_region region)
+  {
+    switch(region)
+    {
+    case Triangle_region::VERTEX_A: return 0;
+    case Triangle_region::VERTEX_B: return 1;
+    case Triangle_region::VERTEX_C: return 2;
+    default: return -1;
+    }
+  }
+  // For the walk: the face of the same patch across each edge of each face
+  // (UINT32_MAX at the patch's border and at edges of more than two faces).
+  void find_faces_across_edges()
+  {
+    across_.assign(3 * faces_.size(), UINT32_MAX);
+    for(std::size_t f = 0; f < faces_.size(); ++f)
+      for(int e = 0; e < 3; ++e)
+      {
+        const std::uint32_t a = faces_[f][e], b = faces_[f][(e + 1) % 3];
+        std::uint32_t found = UINT32_MAX;
+        int count = 0;
+        for(std::uint32_t i = vertex_face_offsets_[a]; i < vertex_face_offsets_[a + 1]; ++i)
         {
           const std::uint32_t g = vertex_faces_[i];
-          if(g == f || face_patch_[g] != home) continue;
-          const Vec3 c = closest_on_face(g, p);
-          const double dg = squared_length(p - c);
-          if(dg < best_d) { best_d = dg; best = c; best_face = g; }
+          const auto& t = faces_[g];
+          if(g == f || (t[0] != b && t[1] != b && t[2] != b)) continue;
+          ++count;
+          if(face_patch_[g] == face_patch_[f]) found = g;
         }
-      if(best_face == f)
-      {
-        hint_[v] = f;
-        point = best;
-        frame = face_normal_[f];
-        return true;
+        if(count == 1) across_[3 * f + e] = found;
       }
-      f = best_face;
-    }
-    return false;
   }
-  Vec3 closest_on_face(std::uint32_t f, const Vec3& p, bool* interior = nullptr) const
+  Vec3 closest_on_face(std::uint32_t f, const Vec3& p, Triangle_region* region = nullptr) const
   {
     const auto& t = faces_[f];
-    return closest_point_on_triangle(p, input_points_[t[0]], input_points_[t[1]], input_points_[t[2]], interior);
+    return closest_point_on_triangle(p, input_points_[t[0]], input_points_[t[1]], input_points_[t[2]], region);
   }
 
   Vec3 place(std::uint32_t v, const Vec3& p, Vec3& frame) const
@@ -995,6 +1040,7 @@ private:
   std::vector<Vec3> input_points_, face_normal_;
   std::vector<int> face_patch_;
   std::vector<std::uint32_t> vertex_face_offsets_, vertex_faces_;
+  std::vector<std::uint32_t> across_; // per face edge, for the walk (see find_faces_across_edges)
   mutable std::vector<std::uint32_t> hint_; // per vertex; each written only by its own vertex's projection
   mutable std::vector<std::uint32_t> tree_hint_; // likewise, for the tree search
   std::vector<std::uint32_t> face_in_patch_;     // per input face: its index in its patch's triangles

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 
 namespace CGAL {
 namespace Variational_mesh_optimization {
@@ -24,32 +25,42 @@ inline Vec3 cross(const Vec3& a, const Vec3& b)
 }
 inline double squared_length(const Vec3& a) { return dot(a, a); }
 
+// Where on triangle (a, b, c) the point closest to p lies.
+enum class Triangle_region : std::uint8_t { INTERIOR, VERTEX_A, VERTEX_B, VERTEX_C, EDGE_AB, EDGE_BC, EDGE_CA, DEGENERATE };
+
 // The point of triangle (a, b, c) closest to p, by the region it falls in
-// (Ericson, Real-Time Collision Detection, 5.1.5).
-// `interior`, if given, tells whether that point is inside the triangle
-// (not on an edge or a corner).
+// (Ericson, Real-Time Collision Detection, 5.1.5); `region`, if given,
+// receives that region.
 inline Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c,
-                                      bool* interior = nullptr)
+                                      Triangle_region* region = nullptr)
 {
-  if(interior) *interior = false;
+  Triangle_region unused;
+  Triangle_region& r = region ? *region : unused;
   const Vec3 ab = b - a, ac = c - a, ap = p - a;
   const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  r = Triangle_region::VERTEX_A;
   if(d1 <= 0 && d2 <= 0) return a;
   const Vec3 bp = p - b;
   const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  r = Triangle_region::VERTEX_B;
   if(d3 >= 0 && d4 <= d3) return b;
   const double vc = d1 * d4 - d3 * d2;
+  r = Triangle_region::EDGE_AB;
   if(vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
   const Vec3 cp = p - c;
   const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  r = Triangle_region::VERTEX_C;
   if(d6 >= 0 && d5 <= d6) return c;
   const double vb = d5 * d2 - d1 * d6;
+  r = Triangle_region::EDGE_CA;
   if(vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
   const double va = d3 * d6 - d5 * d4;
+  r = Triangle_region::EDGE_BC;
   if(va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
   const double denom = va + vb + vc;
   if(!(denom > 0)) // degenerate triangle: the nearest point of its edges
   {
+    r = Triangle_region::DEGENERATE;
     auto on_segment = [&p](const Vec3& s, const Vec3& t) {
       const Vec3 st = t - s;
       const double l = squared_length(st);
@@ -63,7 +74,7 @@ inline Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& 
       if(squared_length(p - e[i]) < squared_length(p - e[best])) best = i;
     return e[best];
   }
-  if(interior) *interior = true;
+  r = Triangle_region::INTERIOR;
   return a + (vb / denom) * ab + (vc / denom) * ac;
 }
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Triangle surface meshes: this package (conformal and isometric) against
 // CGAL's Polygon_mesh_processing::angle_and_area_smoothing (angle only: it
 // keeps the connectivity, like this package) and tangential_relaxation, each

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // The paper's Table 1, reproduced: TetGen meshes of a unit cube (about 1.6K
 // vertices / 7.4K tetrahedra and 10K / 53K) and of CGAL's hand and dragon
 // samples (about 10K and 100K tetrahedra, and 5K for the dragon), each

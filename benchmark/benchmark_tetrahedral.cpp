@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Benchmark: the variational optimizer against CGAL's Mesh_3 optimizers and
 // a Laplacian smoother, each from the same raw Mesh_3 mesh (regenerated for
 // every method: Mesh_3 is deterministic, and copying a C3T3 is not safe in

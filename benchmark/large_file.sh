@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # `vmo` end to end on one large MEDIT file: meshes CGAL's hand.off with
 # `vmo mesh --size SIZE` (0.0065 gives about 3.9M tetrahedra in about a
 # minute and 1.5 GB), then times `vmo quality` and `vmo optimize` (defaults)

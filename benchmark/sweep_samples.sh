@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Robustness sweep over CGAL's sample surfaces: each is meshed by `vmo mesh`
 # (mechanical parts as a smooth domain, with --features and, but bull, which
 # intersects itself, with --tetgen; organic shapes as a smooth domain and with

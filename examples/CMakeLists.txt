@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 add_executable(optimize_c3t3_example optimize_c3t3_example.cpp)
 target_link_libraries(optimize_c3t3_example PRIVATE vmo_tools)
 add_executable(optimize_arrays_example optimize_arrays_example.cpp)

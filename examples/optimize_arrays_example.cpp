@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Optimizing a tetrahedral mesh held in plain arrays, as a simulation code
 // would: a unit cube split into tetrahedra, its interior vertices displaced,
 // then smoothed back without inverting anything.

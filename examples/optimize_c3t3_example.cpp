@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Post-processing the output of CGAL::make_mesh_3 with the variational
 // optimizer, in place of CGAL's own optimizers. The raw mesh comes from
 // tools/mesh_generation.h: make_mesh_3 with no_perturb, no_exude, no_odt,

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Sets everything up, then runs the main job: mesh CGAL's hand sample with
 # Mesh_3 (no optimizers), improve it, print a before/after table.
 # usage: scripts/demo.sh [OUTPUT_DIR]   (default: ./vmo-demo)

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Builds the tests and vmo with AddressSanitizer and UndefinedBehaviorSanitizer
 # (-O1 -g1, assertions on: no NDEBUG) in ./build-sanitize and runs them (the
 # reader fuzzing included); any sanitizer report fails.

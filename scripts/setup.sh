@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Installs the Debian packages the project needs (when missing), then
 # configures and builds everything in ./build.
 # usage: scripts/setup.sh [extra CMake arguments]

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Sets everything up, then runs the tests with CTest.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Few, lean test executables: CGAL code compiles slowly.
 add_executable(test_kernel test_kernel.cpp)
 target_link_libraries(test_kernel PRIVATE VariationalMeshOptimization vmo_build_flags)

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Command-line contract of vmo: good runs keep everything but coordinates;
 # each kind of bad input gives a message naming file, line and problem, a
 # non-zero exit, no output file, and leaves the input untouched.

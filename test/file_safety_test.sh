@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # What vmo promises about files, tried as a careless user and an attacker
 # would: repeated sections are kept, tiny files cannot make it allocate
 # gigabytes or crash, outputs never replace devices, directories or inputs,

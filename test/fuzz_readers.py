@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: GPL-3.0-or-later
 """Deterministic structure-aware fuzzing of every file reader of vmo.
 
 Each mutant of a small valid seed (test/fuzz_corpus: MEDIT, OFF, OBJ, PLY

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 """The n x n x n cube lattice the command-line tests start from: points
 (i, j, k) and six tetrahedra per cell (1-based vertex indices), each
 positively oriented."""

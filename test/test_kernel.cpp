@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Tests of the shared kernel on plain arrays: every gradient and Hessian the
 // code uses against central finite differences, the step bound, and the
 // array front end on jittered lattices (validity with CGAL's exact

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Tests on CGAL meshes: the quality measures against CGAL's own, the C3T3
 // front end on a raw Mesh_3 mesh of a real CGAL sample (validity of every
 // finite cell with CGAL's exact predicate, fixed vertices and connectivity

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Minimal test harness: CHECK records a failure with file and line and goes
 // on; main() ends with the plain "N passed, N failed" line CTest's log shows.
 #ifndef VMO_TEST_SUPPORT_H

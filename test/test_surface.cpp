@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Tests of the surface front end on CGAL's samples: on elephant, fandisk
 // (sharp features), hand and an open surface, with CGAL::Surface_mesh, no
 // triangle flips or becomes flat (exact predicates), the connectivity and

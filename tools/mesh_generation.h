@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Making raw input meshes from closed surfaces: CGAL Mesh_3 without its
 // optimizers, or TetGen's library. Shared by the vmo program, the tests and
 // the benchmarks, so they all start from the same meshes.

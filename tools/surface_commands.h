@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // The surface half of the vmo program: `vmo optimize` and `vmo quality` on
 // triangle surface meshes (OFF, OBJ, PLY, STL, and MEDIT files that hold
 // triangles but no tetrahedra). Included by vmo.cpp.

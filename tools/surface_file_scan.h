@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // A strict scan of a surface file (OFF, OBJ, PLY ASCII and binary, STL ASCII
 // and binary) on its own, before CGAL's readers see it: those readers trust
 // their input (a PLY `property` before any `element` crashes CGAL 5.5's; an

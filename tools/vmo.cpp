@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // vmo: the command-line front end of the variational mesh optimizer.
 //   vmo optimize IN -o OUT [options]   improve a MEDIT tetrahedral mesh, or a
 //                                      triangle surface (OFF, OBJ, PLY, STL, MEDIT)

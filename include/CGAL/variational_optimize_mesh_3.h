@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Variational optimization of a Mesh_complex_3_in_triangulation_3, such as
 // the output of CGAL::make_mesh_3, with fixed connectivity.
 #ifndef CGAL_VARIATIONAL_OPTIMIZE_MESH_3_H

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Variational optimization of a triangle surface mesh: any model of
 // FaceListGraph and MutableFaceGraph with a vertex point map
 // (CGAL::Surface_mesh, CGAL::Polyhedron_3, CGAL::Linear_cell_complex...).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
 # A project that uses the installed package, as another code would.
 cmake_minimum_required(VERSION 3.16)
 project(vmo_consumer LANGUAGES CXX)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Smooths one interior vertex of a small cube mesh through the installed headers.
 #include <CGAL/Variational_mesh_optimization/optimize_tetrahedral_mesh.h>
 #include <CGAL/Variational_mesh_optimization/tetrahedral_mesh_quality.h>

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: GPL-3.0-or-later
 # Installs the package from the build tree into a scratch prefix, then
 # configures, builds and runs a separate project against it.
 # usage: run.sh BUILD_DIR SOURCE_DIR WORK_DIR

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Front end for codes that hold a tetrahedral mesh as plain arrays.
 #ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_OPTIMIZE_TETRAHEDRAL_MESH_H
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_OPTIMIZE_TETRAHEDRAL_MESH_H

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Front end for triangle surface meshes held as plain arrays; the FaceGraph
 // front (CGAL/variational_optimize_surface_mesh.h) extracts arrays and calls it.
 #ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_OPTIMIZE_TRIANGLE_MESH_H

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Named parameters of the package, in CGAL's style.
 //
 // CGAL's own parameters are reused where they exist (number_of_iterations,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Peels the cells outside the complex off a Mesh_complex_3_in_triangulation_3
 // and joins what is left to the infinite vertex, the shape CGAL's own
 // IO::read_MEDIT gives a C3T3 read from a file.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Quality measures of tetrahedral meshes, computed in double precision on
 // plain arrays. Tests check them against CGAL's approximate_dihedral_angle,
 // Mesh_3::minimum_dihedral_angle and Mesh_3::radius_ratio.

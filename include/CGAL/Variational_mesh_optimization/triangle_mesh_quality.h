@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Quality measures of triangle surface meshes, computed in double precision
 // on plain arrays. Tests check the aspect ratio against CGAL's
 // Polygon_mesh_processing::face_aspect_ratio.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Converts the cells in a Mesh_complex_3_in_triangulation_3 to a MEDIT mesh
 // held in arrays: the vertices used by cells in the complex (in triangulation
 // order), the cells with their subdomain index, and the facets in the complex

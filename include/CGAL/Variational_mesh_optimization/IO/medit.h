@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Reading and writing MEDIT (.mesh) files, ASCII, dimension 3.
 //
 // The reader keeps everything the writer needs to give back the same file

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Writing an output file without losing anything (POSIX).
 //
 // `write_output` writes a regular file (or a new one) atomically: into a

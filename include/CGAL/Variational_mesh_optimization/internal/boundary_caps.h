@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Which boundary caps to take out of a tetrahedral mesh. A cap has two faces
 // abc and abd on the boundary; with its four vertices held on the input
 // surface, its angle at ab is 180 degrees minus the surface's bend across ab,

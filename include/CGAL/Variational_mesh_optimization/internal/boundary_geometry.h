@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // The input geometry boundary vertices slide on: surface patches and feature
 // curves, with the class of each vertex (surface, curve, corner) and its
 // projection back onto the input. It sees only triangles (the boundary faces

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // The compact indexed mesh the kernel runs on, renumbered for locality:
 // vertices in Morton (Z-curve) order of their positions, elements sorted by
 // their smallest vertex. Mesh generators number vertices in insertion order,

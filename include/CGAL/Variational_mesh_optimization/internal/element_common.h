@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // What every element kind shares: the powered energy f = (e / e_ideal)^p the
 // kernel minimizes, with its derivatives from the element's own e, and the
 // root search behind each element's step bound.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // The one optimization kernel shared by every front end (Algorithm 1 of
 // Jiao, Wang & Zha): per-vertex Newton step on the sum of element energies
 // (in the tangent plane or along the tangent for boundary vertices),

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Parallel loops: TBB when CGAL is linked with it, a plain loop otherwise.
 // Every loop body writes only to its own index, so results do not depend on
 // the number of threads; reductions use a deterministic partition.

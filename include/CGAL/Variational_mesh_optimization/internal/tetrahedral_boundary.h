@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // The surfaces of a tetrahedral mesh held in arrays: its boundary faces
 // (faces of one tetrahedron) and, when tetrahedra carry subdomain labels, the
 // interfaces between subdomains (faces of two tetrahedra with different

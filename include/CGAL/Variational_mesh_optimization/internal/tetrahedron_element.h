@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Energies of a tetrahedron (section 4 of Jiao, Wang & Zha) with closed-form
 // gradients and Hessians with respect to one vertex, and the geometric
 // predicates the kernel needs (step bound, dihedral extremes, exact validity).

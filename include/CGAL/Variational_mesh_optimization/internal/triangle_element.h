@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Energies of a triangle in R^3 (section 3 of Jiao, Wang & Zha) with
 // closed-form gradients and tangential Hessians with respect to one vertex,
 // and the geometric predicates the kernel needs (step bound, angle extremes,

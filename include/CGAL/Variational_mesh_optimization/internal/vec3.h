@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // Small fixed-size vector helpers used by the optimization kernel.
 // The kernel works on plain double arrays, not on CGAL handles, so these
 // helpers keep the hot loops free of kernel-object construction.

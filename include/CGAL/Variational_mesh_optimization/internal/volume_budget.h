@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // The volume bound of sliding boundaries: how much each subdomain's volume
 // may still change, shared out among the boundary vertices that move it.
 //

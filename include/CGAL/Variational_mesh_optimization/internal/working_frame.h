@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
 // The coordinates the kernel works in.
 //
 // The kernel's measures multiply lengths up to the sixth power (a

@@ -9,13 +9,10 @@
 #include "mesh_generation.h"
 #include "test_support.h"
 
-#include <CGAL/AABB_segment_primitive.h>
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Delaunay_triangulation_3.h>
 #include <CGAL/Mesh_3/min_dihedral_angle.h>
 #include <CGAL/Mesh_3/radius_ratio.h>
+#include <CGAL/Variational_mesh_optimization/internal/aabb_trees.h>
 #include <CGAL/Variational_mesh_optimization/internal/boundary_geometry.h>
 #include <CGAL/Variational_mesh_optimization/optimize_tetrahedral_mesh.h>
 #include <CGAL/Variational_mesh_optimization/tetrahedral_mesh_quality.h>
@@ -36,6 +33,8 @@ namespace VMO = CGAL::Variational_mesh_optimization;
 using K = vmo_tools::Kernel;
 using Point = K::Point_3;
 using vmo_tools::C3T3;
+using Triangle_tree = VMO::internal::Triangle_tree_of<K, std::vector<K::Triangle_3>::const_iterator>;
+using Segment_tree = VMO::internal::Segment_tree_of<K, std::vector<K::Segment_3>::const_iterator>;
 
 static VMO::Point_array to_array(const Point& p) { return {p.x(), p.y(), p.z()}; }
 
@@ -199,8 +198,7 @@ static void test_c3t3_sliding(const vmo_tools::Surface& surface, double size)
   std::vector<Triangle> input;
   for(auto f = c3t3.facets_in_complex_begin(); f != c3t3.facets_in_complex_end(); ++f)
     input.push_back(tr.triangle(*f));
-  using Primitive = CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>;
-  CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>> tree(input.begin(), input.end());
+  Triangle_tree tree(input.begin(), input.end());
   tree.accelerate_distance_queries();
   std::map<C3T3::Vertex_handle, Point> start;
   for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v) start[v] = tr.point(v).point();
@@ -269,8 +267,7 @@ static void test_c3t3_removing_caps(const vmo_tools::Surface& surface, double si
   std::vector<Triangle> input;
   for(auto f = plain.facets_in_complex_begin(); f != plain.facets_in_complex_end(); ++f)
     input.push_back(plain.triangulation().triangle(*f));
-  using Primitive = CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>;
-  CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>> tree(input.begin(), input.end());
+  Triangle_tree tree(input.begin(), input.end());
   tree.accelerate_distance_queries();
   const std::size_t cells = plain.number_of_cells_in_complex();
   CHECK(std::size_t(capped.number_of_cells_in_complex()) == cells);
@@ -359,8 +356,7 @@ static void test_sliding_boundary(const VMO::IO::Medit_mesh& raw, double diagona
     input.push_back(Triangle(P(f[0]), P(f[1]), P(f[2])));
     for(auto v : f) on_boundary[v] = 1;
   }
-  using Primitive = CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>;
-  CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>> tree(input.begin(), input.end());
+  Triangle_tree tree(input.begin(), input.end());
   tree.accelerate_distance_queries();
 
   auto fixed = raw.vertices, sliding = raw.vertices;
@@ -512,9 +508,9 @@ static void test_c3t3_with_features(const std::string& file)
   for(auto f = sliding.facets_in_complex_begin(); f != sliding.facets_in_complex_end(); ++f) facets.push_back(tr.triangle(*f));
   for(auto e = sliding.edges_in_complex_begin(); e != sliding.edges_in_complex_end(); ++e)
     curves.push_back(Segment(tr.point(e->first->vertex(e->second)).point(), tr.point(e->first->vertex(e->third)).point()));
-  CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>>> facet_tree(
+  Triangle_tree facet_tree(
     facets.begin(), facets.end());
-  CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_segment_primitive<K, std::vector<Segment>::const_iterator>>> curve_tree(
+  Segment_tree curve_tree(
     curves.begin(), curves.end());
   std::map<vmo_tools::Feature_c3t3::Vertex_handle, Point> start;
   for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v) start[v] = tr.point(v).point();
@@ -598,7 +594,7 @@ static void test_removing_outside_cells(const std::string& folder)
   for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v) start[v] = tr.point(v).point();
   std::vector<K::Triangle_3> facets;
   for(auto f = removed.facets_in_complex_begin(); f != removed.facets_in_complex_end(); ++f) facets.push_back(tr.triangle(*f));
-  CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_triangle_primitive<K, std::vector<K::Triangle_3>::const_iterator>>> facet_tree(
+  Triangle_tree facet_tree(
     facets.begin(), facets.end());
 
   const std::size_t left = VMO::remove_cells_outside_complex(removed);
@@ -731,12 +727,11 @@ static void test_sharp_object_meshed_smooth(const std::string& file)
   for(auto v : tips) tips_moved += tr.point(v).point() != start[v];
   CHECK_MSG(tips.size() > 20 && tips_moved > tips.size() / 4, "%zu of %zu cone tips moved", tips_moved, tips.size());
 
-  using Primitive = CGAL::AABB_triangle_primitive<K, std::vector<Triangle>::const_iterator>;
-  CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>> input_tree(input.begin(), input.end());
+  Triangle_tree input_tree(input.begin(), input.end());
   input_tree.accelerate_distance_queries();
   std::vector<Triangle> result;
   for(auto c = sliding.facets_in_complex_begin(); c != sliding.facets_in_complex_end(); ++c) result.push_back(tr.triangle(*c));
-  CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>> result_tree(result.begin(), result.end());
+  Triangle_tree result_tree(result.begin(), result.end());
   result_tree.accelerate_distance_queries();
   double off_surface = 0, away = 0, uncovered = 0;
   for(auto v = tr.finite_vertices_begin(); v != tr.finite_vertices_end(); ++v)

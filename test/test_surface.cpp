@@ -11,9 +11,7 @@
 #include "test_support.h"
 
 #include <CGAL/AABB_face_graph_triangle_primitive.h>
-#include <CGAL/AABB_segment_primitive.h>
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
+#include <CGAL/Variational_mesh_optimization/internal/aabb_trees.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Linear_cell_complex_for_bgl_combinatorial_map_helper.h>
 #include <CGAL/Linear_cell_complex_for_combinatorial_map.h>
@@ -97,13 +95,13 @@ static void check_surface(const std::string& name, const Mesh& input)
   CHECK_MSG(pinned_kept, "%s: a constrained vertex moved", name.c_str());
 
   // On the input surface, on the input's sharp edges and border.
-  using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_face_graph_triangle_primitive<Mesh>>>;
+  using Tree = CGAL::AABB_tree<VMO::internal::Aabb_traits_of<K, CGAL::AABB_face_graph_triangle_primitive<Mesh>>>;
   Tree surface(faces(input).first, faces(input).second, input);
   std::vector<K::Segment_3> feature_segments;
   for(auto e : m.edges())
     if(sharp[e] || m.is_border(e))
       feature_segments.push_back(K::Segment_3(input.point(input.vertex(e, 0)), input.point(input.vertex(e, 1))));
-  using Segment_tree = CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_segment_primitive<K, std::vector<K::Segment_3>::const_iterator>>>;
+  using Segment_tree = VMO::internal::Segment_tree_of<K, std::vector<K::Segment_3>::const_iterator>;
   Segment_tree features(feature_segments.begin(), feature_segments.end());
   double off_surface = 0, off_features = 0;
   for(auto v : m.vertices())

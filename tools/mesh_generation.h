@@ -76,7 +76,12 @@ inline std::size_t fill_holes(Surface& sm)
   for(auto h : borders)
   {
     std::vector<Surface::Face_index> patch;
+#if CGAL_VERSION_MAJOR >= 6
+    CGAL::Polygon_mesh_processing::triangulate_hole(
+      sm, h, CGAL::parameters::face_output_iterator(std::back_inserter(patch)));
+#else
     CGAL::Polygon_mesh_processing::triangulate_hole(sm, h, std::back_inserter(patch));
+#endif
   }
   return borders.size();
 }

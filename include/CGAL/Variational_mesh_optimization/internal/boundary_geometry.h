@@ -29,14 +29,11 @@
 #ifndef CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_BOUNDARY_GEOMETRY_H
 #define CGAL_VARIATIONAL_MESH_OPTIMIZATION_INTERNAL_BOUNDARY_GEOMETRY_H
 
+#include <CGAL/Variational_mesh_optimization/internal/aabb_trees.h>
 #include <CGAL/Variational_mesh_optimization/internal/parallel.h>
 #include <CGAL/Variational_mesh_optimization/internal/vec3.h>
 #include <CGAL/Variational_mesh_optimization/internal/volume_budget.h>
 
-#include <CGAL/AABB_segment_primitive.h>
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Simple_cartesian.h>
 
 #include <algorithm>
@@ -218,8 +215,8 @@ class Boundary_geometry
   using K = CGAL::Simple_cartesian<double>;
   using Triangles = std::vector<K::Triangle_3>;
   using Segments = std::vector<K::Segment_3>;
-  using Triangle_tree = CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_triangle_primitive<K, Triangles::const_iterator>>>;
-  using Segment_tree = CGAL::AABB_tree<CGAL::AABB_traits<K, CGAL::AABB_segment_primitive<K, Segments::const_iterator>>>;
+  using Triangle_tree = Triangle_tree_of<K, Triangles::const_iterator>;
+  using Segment_tree = Segment_tree_of<K, Segments::const_iterator>;
 
 public:
   enum Vertex_class : std::uint8_t { INTERIOR = 0, SURFACE, CURVE, CORNER };

@@ -5,5 +5,5 @@
 # usage: scripts/demo.sh [OUTPUT_DIR]   (default: ./vmo-demo)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh
+VMO_BUILD_TARGETS=vmo bash scripts/setup.sh # the demo needs vmo only; scripts/test.sh builds the rest
 ./build/vmo demo "${1:-vmo-demo}"
